@@ -1,0 +1,24 @@
+# ccpp: the two commands a newcomer needs are `make demo` and `make test`.
+SHELL := /bin/bash
+ROOT := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
+ENV := source $(ROOT)/scripts/env.sh
+# Bound the whole test run from outside: a Fast DDS teardown deadlock holds the GIL, so only a
+# KILL from outside ends it (shared/docs/ENVIRONMENT.md).
+TEST_TIMEOUT ?= 1500
+
+.PHONY: setup demo test lint bench clean
+
+setup:
+	@bash $(ROOT)/scripts/setup.sh
+
+demo: setup
+	@$(ENV) && bash $(ROOT)/scripts/demo.sh
+
+lint: setup
+	@$(ENV) && cd $(ROOT) && flake8 && echo 'lint: clean'
+
+test: setup lint
+	@$(ENV) && cd $(ROOT) && timeout -s KILL $(TEST_TIMEOUT) python -m pytest -q $(PYTEST_ARGS)
+
+clean:
+	rm -rf $(ROOT)/ros2_ws/build $(ROOT)/ros2_ws/install $(ROOT)/ros2_ws/log

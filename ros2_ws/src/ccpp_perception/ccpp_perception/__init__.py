@@ -1,0 +1,1 @@
+"""ccpp_perception: ZED point cloud to a robot-centred occupancy grid."""

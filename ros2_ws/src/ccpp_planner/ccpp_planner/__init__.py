@@ -1,0 +1,1 @@
+"""ccpp_planner: coverage map, coverage game, classical baselines, DQN and the planner node."""

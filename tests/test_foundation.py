@@ -1,0 +1,119 @@
+"""The workspace builds, its interfaces travel over DDS, its executables behave as nodes."""
+
+import ast
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import xml.etree.ElementTree as ElementTree
+
+from ccpp_msgs.msg import CoverageStatus
+import pytest
+from rclpy.qos import qos_profile_sensor_data, QoSProfile
+from sensor_msgs.msg import PointCloud2
+
+ROOT = Path(__file__).resolve().parents[1]
+INSTALL = ROOT / 'ros2_ws' / 'install'
+HELPERS = Path(__file__).resolve().parent / 'helpers'
+
+
+def test_coverage_status_travels_between_two_nodes_in_one_process(ros):
+    talker, listener = ros.node('status_talker'), ros.node('status_listener')
+    received = []
+    listener.create_subscription(CoverageStatus, 'coverage_status', received.append,
+                                 QoSProfile(depth=10))
+    publisher = talker.create_publisher(CoverageStatus, 'coverage_status', QoSProfile(depth=10))
+    sent = CoverageStatus(state=CoverageStatus.STATE_DONE, reason='complete',
+                          coverage_ratio=1.0, covered_cells=84, known_free_cells=84,
+                          reachable_known_cells=84, moves_made=90, revisits=6, budget_left=10)
+
+    def heard() -> bool:
+        publisher.publish(sent)
+        return bool(received)
+
+    assert ros.spin_until(heard, timeout=5.0)
+    got = received[0]
+    assert (got.state, got.reason, got.covered_cells, got.revisits, got.budget_left) == (
+        CoverageStatus.STATE_DONE, 'complete', 84, 6, 10)
+    assert got.coverage_ratio == pytest.approx(1.0)
+
+
+def test_coverage_status_travels_between_two_processes(ros_multiprocess, processes):
+    received = []
+    listener = ros_multiprocess.node('status_listener')
+    listener.create_subscription(CoverageStatus, 'coverage_status', received.append,
+                                 QoSProfile(depth=10))
+    processes.append(subprocess.Popen(
+        [sys.executable, str(HELPERS / 'publish_until_heard.py'), 'status', 'coverage_status',
+         '15']))
+    assert ros_multiprocess.spin_until(lambda: bool(received), timeout=15.0)
+    assert received[0].covered_cells == 42
+    assert received[0].state == CoverageStatus.STATE_COVERING
+
+
+def test_hd720_cloud_crosses_processes_on_best_effort_qos(ros_multiprocess, processes):
+    received = []
+    listener = ros_multiprocess.node('cloud_listener')
+    listener.create_subscription(PointCloud2, 'big_cloud', received.append,
+                                 qos_profile_sensor_data)
+    processes.append(subprocess.Popen(
+        [sys.executable, str(HELPERS / 'publish_until_heard.py'), 'cloud', 'big_cloud', '20']))
+    assert ros_multiprocess.spin_until(lambda: bool(received), timeout=20.0)
+    cloud = received[0]
+    assert len(cloud.data) == 1280 * 720 * 16 >= 15e6 * 0.98
+    assert (cloud.width, cloud.height) == (1280, 720)
+
+
+@pytest.mark.parametrize('package, executable', [
+    ('ccpp_planner', 'planner_node'),
+    ('ccpp_perception', 'perception_node'),
+])
+def test_installed_executable_starts_a_node_and_exits_cleanly_on_sigint(
+        ros_multiprocess, processes, package, executable):
+    path = INSTALL / package / 'lib' / package / executable
+    assert path.is_file(), f'{path} is not installed'
+    assert os.access(path, os.X_OK), f'{path} is not executable'
+    process = subprocess.Popen([str(path)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    processes.append(process)
+    observer = ros_multiprocess.node('graph_observer')
+    assert ros_multiprocess.spin_until(
+        lambda: executable in observer.get_node_names(), timeout=15.0), \
+        f'{executable} never appeared in the ROS graph'
+    process.send_signal(signal.SIGINT)
+    output, _ = process.communicate(timeout=10)
+    assert process.returncode == 0, output.decode(errors='replace')
+    assert b'Traceback' not in output, output.decode(errors='replace')
+
+
+# Python imports of the packages and the rosdep key that provides each.
+ROSDEP_KEYS = {
+    'rclpy': 'rclpy', 'rcl_interfaces': 'rclpy', 'builtin_interfaces': 'builtin_interfaces',
+    'std_msgs': 'std_msgs', 'sensor_msgs': 'sensor_msgs', 'nav_msgs': 'nav_msgs',
+    'geometry_msgs': 'geometry_msgs', 'diagnostic_msgs': 'diagnostic_msgs',
+    'ccpp_msgs': 'ccpp_msgs', 'numpy': 'python3-numpy', 'scipy': 'python3-scipy',
+    'yaml': 'python3-yaml', 'PIL': 'python3-pil', 'matplotlib': 'python3-matplotlib',
+    'tqdm': 'python3-tqdm', 'torch': 'python3-torch', 'gymnasium': 'python3-gymnasium-pip',
+    'open3d': 'python3-open3d', 'cv2': 'python3-opencv', 'rosbags': 'python3-rosbags-pip',
+    'mcap': 'python3-mcap-pip', 'tensorboard': 'python3-tensorboard-pip',
+}
+
+
+@pytest.mark.parametrize('package', ['ccpp_planner', 'ccpp_perception'])
+def test_package_xml_declares_every_runtime_import(package):
+    package_dir = ROOT / 'ros2_ws' / 'src' / package
+    manifest = ElementTree.parse(package_dir / 'package.xml').getroot()
+    declared = {e.text for e in manifest if e.tag in ('depend', 'exec_depend')}
+    stdlib = set(sys.stdlib_module_names) | {package, 'setuptools'}
+    imported = set()
+    for source in (package_dir / package).rglob('*.py'):
+        for node in ast.walk(ast.parse(source.read_text())):
+            if isinstance(node, ast.Import):
+                imported |= {alias.name.split('.')[0] for alias in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                imported.add(node.module.split('.')[0])
+    third_party = imported - stdlib
+    unknown = third_party - set(ROSDEP_KEYS)
+    assert not unknown, f'no rosdep key known for imports {unknown}: add them to ROSDEP_KEYS'
+    missing = {ROSDEP_KEYS[name] for name in third_party} - declared
+    assert not missing, f'{package}/package.xml lacks {missing}'
