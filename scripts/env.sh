@@ -15,3 +15,8 @@ if [ -f "$_ccpp_root/ros2_ws/install/setup.bash" ]; then
     . "$_ccpp_root/ros2_ws/install/setup.bash"
 fi
 unset _ccpp_root
+# Where `ros2 run PKG EXE` would look; here the executables are run by name.
+for _ccpp_lib in "$CCPP_ROOT"/ros2_ws/install/*/lib/ccpp_*; do
+    [ -d "$_ccpp_lib" ] && PATH=$_ccpp_lib:$PATH
+done
+unset _ccpp_lib

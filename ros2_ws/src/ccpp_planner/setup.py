@@ -13,6 +13,8 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/models', glob('models/*')),
+        ('share/' + package_name + '/scenarios', glob('scenarios/*.yaml')),
+        ('share/' + package_name + '/maps/basement', glob('maps/basement/*')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -25,6 +27,7 @@ setup(
         'console_scripts': [
             'planner_node = ccpp_planner.planner_node:main',
             'ccpp-bench = ccpp_planner.bench:main',
+            'ccpp-game-speed = ccpp_planner.game_speed:main',
         ],
     },
 )

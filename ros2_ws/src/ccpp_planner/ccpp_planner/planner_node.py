@@ -9,11 +9,12 @@ from dataclasses import dataclass
 
 from ccpp_msgs.msg import CoverageStatus
 from ccpp_msgs.srv import PauseCoverage, ResetCoverage, StartCoverage
-from ccpp_planner.node_parameters import declare_parameters, parameter
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from ccpp_planner.node_parameters import declare_parameters, parameter
 
 
 @dataclass

@@ -1,0 +1,40 @@
+"""Classical planners: the backtracking ones cover everything reachable and never bump."""
+
+import numpy as np
+import pytest
+
+from ccpp_planner.baselines import CLASSICAL_POLICIES, make_policy
+from ccpp_planner.evaluation import play, replay_path
+from ccpp_planner.maps import Episode, garden_episodes, thesis_episodes
+
+
+@pytest.mark.parametrize('name', ['spiral-bt', 'boustrophedon-bt', 'greedy'])
+def test_backtracking_planners_cover_every_reachable_cell_given_enough_budget(name):
+    policy = make_policy(name)
+    for episode in thesis_episodes(30, seed=2) + garden_episodes(2, seed=4, size=24):
+        episode.budget = 10 * episode.reachable.sum()
+        result = play(policy, episode)
+        assert result.complete, f'{name} left cells on {episode.map_id}'
+        assert result.bumps == 0
+
+
+def test_greedy_walks_around_a_wall_it_discovers():
+    obstacles = np.zeros((7, 7), dtype=bool)
+    obstacles[3, :6] = True
+    result = play(make_policy('greedy'), Episode('wall', obstacles, (0, 0), 200))
+    assert result.complete and replay_path(Episode('wall', obstacles, (0, 0), 200),
+                                           result.path)['covered'] == 43
+
+
+@pytest.mark.parametrize('name', CLASSICAL_POLICIES)
+def test_every_classical_path_is_legal(name):
+    for episode in thesis_episodes(10, seed=9):
+        result = play(make_policy(name, seed=1), episode)
+        derived = replay_path(episode, result.path)
+        assert derived == {'moves': result.moves, 'covered': result.covered,
+                           'revisits': result.revisits, 'bumps': result.bumps}
+
+
+def test_unknown_policy_names_list_the_known_ones():
+    with pytest.raises(KeyError, match='greedy'):
+        make_policy('astar')
