@@ -28,6 +28,7 @@ setup(
             'planner_node = ccpp_planner.planner_node:main',
             'ccpp-bench = ccpp_planner.bench:main',
             'ccpp-game-speed = ccpp_planner.game_speed:main',
+            'ccpp-train = ccpp_planner.dqn_train:main',
         ],
     },
 )

@@ -1,0 +1,102 @@
+"""DQN policies for the benchmark and the planner node: dqn, dqn-thesis and dqn+safety.
+
+* ``dqn`` — greedy argmax of the network alone: no masking, no fallback.
+* ``dqn-thesis`` — the same with the thesis-preset model.
+* ``dqn+safety`` — what the planner node runs: known obstacles and the border are masked out, and
+  when the policy loops (no new cell for `patience` moves) it takes the shortest known path to the
+  nearest unvisited cell.
+"""
+
+from pathlib import Path
+from typing import List, Optional
+
+import numpy as np
+import torch
+
+from ccpp_planner.baselines import Policy, register_policy
+from ccpp_planner.coverage_game import VISITED
+from ccpp_planner.dqn_model import blocked_moves, load_policy, make_observation
+from ccpp_planner.planning import action_towards, Cell, path_to_nearest_unvisited
+
+MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt'}
+
+
+def default_model(preset: str = 'ccpp') -> Path:
+    """Return the shipped model of `preset`: the installed share directory, else the source."""
+    name = MODEL_FILES[preset]
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        installed = Path(get_package_share_directory('ccpp_planner')) / 'models' / name
+        if installed.is_file():
+            return installed
+    except (ImportError, LookupError, ValueError):
+        pass
+    return Path(__file__).resolve().parents[1] / 'models' / name
+
+
+class DqnPolicy(Policy):
+    """Act with a TorchScript Q-network; optionally with the safety layer of the planner node."""
+
+    def __init__(self, model: Optional[Path] = None, preset: str = 'ccpp', safety: bool = False,
+                 patience: int = 4, seed: int = 0) -> None:
+        self.model_path = Path(model) if model else default_model(preset)
+        self.network, self.spec, self.sidecar = load_policy(self.model_path)
+        self.observation = make_observation(self.spec)
+        self.safety = safety
+        self.patience = patience
+        self.route: List[Cell] = []
+        self.moves_without_new_cell = 0
+        torch.set_num_threads(1)
+
+    def reset(self, known, robot, budget_left):
+        self.observation.reset([0])
+        self.route = []
+        self.moves_without_new_cell = 0
+        self._visited = int((known == VISITED).sum())
+
+    def q_values(self, known: np.ndarray, robot: Cell, budget_left: int) -> np.ndarray:
+        """Return the network's four Q-values for one game."""
+        planes, features = self.observation.build(known[None], np.array([robot]),
+                                                  np.array([budget_left]))
+        with torch.no_grad():
+            q = self.network(torch.from_numpy(planes).float(), torch.from_numpy(features))
+        return q[0].numpy()
+
+    def act(self, known, robot, budget_left):
+        q = self.q_values(known, robot, budget_left)
+        if not self.safety:
+            return int(np.argmax(q))
+        visited = int((known == VISITED).sum())
+        self.moves_without_new_cell = 0 if visited > self._visited else (
+            self.moves_without_new_cell + 1)
+        self._visited = visited
+        if self.route and self.route[0] == robot:
+            self.route.pop(0)
+        if self.route:
+            return action_towards(robot, self.route[0])
+        if self.moves_without_new_cell >= self.patience:
+            path = path_to_nearest_unvisited(known, robot)
+            if path is not None:
+                self.route = path
+                self.moves_without_new_cell = 0
+                return action_towards(robot, path[0])
+        q = np.where(blocked_moves(known, robot), -np.inf, q)
+        return int(np.argmax(q))
+
+
+@register_policy('dqn')
+def dqn(seed: int = 0, model: Optional[Path] = None) -> Policy:
+    """Return the ccpp-preset network alone (greedy argmax)."""
+    return DqnPolicy(model, 'ccpp', safety=False, seed=seed)
+
+
+@register_policy('dqn-thesis')
+def dqn_thesis(seed: int = 0, model: Optional[Path] = None) -> Policy:
+    """Return the thesis-preset network alone (greedy argmax)."""
+    return DqnPolicy(model, 'thesis', safety=False, seed=seed)
+
+
+@register_policy('dqn+safety')
+def dqn_safety(seed: int = 0, model: Optional[Path] = None) -> Policy:
+    """Return the ccpp-preset network with masking and the deadlock escape."""
+    return DqnPolicy(model, 'ccpp', safety=True, seed=seed)

@@ -1,0 +1,388 @@
+"""ccpp-train: Double DQN on the batched coverage game, read top to bottom (cleanrl dqn.py style).
+
+    ccpp-train --preset ccpp --total-steps 2000000 --run-name ccpp
+    ccpp-train --preset thesis --total-steps 2000000 --run-name thesis
+    ccpp-train --preset ccpp --run-name ccpp --resume      # continue after an interruption
+
+Logs go to runs/<run-name>/ (TensorBoard events, progress.csv, learning_curve.png, checkpoint.pt,
+replay.npz) and the exported policy to runs/<run-name>/policy.pt + policy.json.
+"""
+
+import argparse
+import csv
+from dataclasses import asdict, dataclass, fields
+import json
+from pathlib import Path
+import random
+import subprocess
+import sys
+import time
+from typing import Optional, Sequence
+
+import numpy as np
+import torch
+from torch import nn
+from tqdm import tqdm
+
+from ccpp_planner.coverage_game import CoverageGames
+from ccpp_planner.dqn_model import (blocked_moves, export_policy, make_network,
+                                    make_observation, ObservationSpec)
+from ccpp_planner.maps import random_free_start, thesis_episodes, thesis_map
+
+
+@dataclass
+class TrainConfig:
+    """Hyper-parameters of a training run (defaults: the ccpp preset; see PRESETS)."""
+
+    preset: str = 'ccpp'
+    '`ccpp` (egocentric, any map size) or `thesis` (the thesis Table 4.1 recipe).'
+    run_name: str = 'ccpp'
+    'Folder under runs/ for logs, checkpoints and the exported policy.'
+    seed: int = 1
+    'Seed of random, numpy and torch.'
+    total_steps: int = 2_000_000
+    'Environment steps (moves, summed over all games) to train for.'
+    num_games: int = 16
+    'Games stepped together.'
+    map_size: int = 10
+    'Side of the square training maps (thesis distribution).'
+    budget_low: int = 80
+    'Smallest movement budget of a training game.'
+    budget_high: int = 150
+    'Largest movement budget of a training game.'
+    radius: int = 2
+    'Sensing radius in cells (5 x 5 window).'
+    buffer_size: int = 100_000
+    'Replay memory size, in transitions.'
+    batch_size: int = 128
+    'Minibatch size.'
+    learning_rate: float = 5e-4
+    'Adam learning rate.'
+    gamma: float = 0.95
+    'Discount factor.'
+    tau: float = 0.003
+    'Soft update rate of the target network.'
+    epsilon_start: float = 1.0
+    'Exploration rate at the start.'
+    epsilon_end: float = 0.1
+    'Exploration rate at the end of the decay.'
+    epsilon_fraction: float = 0.5
+    'Fraction of total_steps over which epsilon decays linearly.'
+    learning_starts: int = 10_000
+    'Environment steps before the first update.'
+    updates_per_batch_step: int = 2
+    'Gradient steps per batched environment step.'
+    mask_known_obstacles: bool = True
+    'Never explore into a known obstacle or the border (ccpp preset).'
+    eval_every: int = 100_000
+    'Evaluate on held-out maps every this many environment steps.'
+    eval_maps: int = 100
+    'Held-out thesis maps (seed 1_000_000) of each evaluation.'
+    checkpoint_every: int = 200_000
+    'Save a checkpoint every this many environment steps.'
+
+
+PRESETS = {
+    'ccpp': {'gamma': 0.97, 'epsilon_end': 0.02, 'epsilon_fraction': 0.3},
+    'thesis': {'preset': 'thesis', 'run_name': 'thesis', 'mask_known_obstacles': False,
+               'buffer_size': 50_000, 'batch_size': 128, 'gamma': 0.95, 'tau': 0.003},
+}
+
+
+def seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def git_revision() -> str:
+    try:
+        return subprocess.run(['git', 'rev-parse', 'HEAD'], capture_output=True, text=True,
+                              cwd=Path(__file__).parent, timeout=5).stdout.strip() or 'unknown'
+    except (OSError, subprocess.SubprocessError):
+        return 'unknown'
+
+
+class ReplayMemory:
+    """A ring buffer of transitions as numpy arrays (planes as uint8)."""
+
+    def __init__(self, size: int, spec: ObservationSpec) -> None:
+        shape = (size, spec.planes, spec.height, spec.width)
+        self.planes = np.zeros(shape, dtype=np.uint8)
+        self.next_planes = np.zeros(shape, dtype=np.uint8)
+        self.features = np.zeros((size, spec.features), dtype=np.float32)
+        self.next_features = np.zeros((size, spec.features), dtype=np.float32)
+        self.next_blocked = np.zeros((size, 4), dtype=bool)
+        self.actions = np.zeros(size, dtype=np.int64)
+        self.rewards = np.zeros(size, dtype=np.float32)
+        self.dones = np.zeros(size, dtype=np.float32)
+        self.size, self.cursor, self.count = size, 0, 0
+
+    def add(self, planes, features, actions, rewards, next_planes, next_features, next_blocked,
+            dones) -> None:
+        index = (self.cursor + np.arange(len(actions))) % self.size
+        self.planes[index], self.features[index] = planes, features
+        self.actions[index], self.rewards[index], self.dones[index] = actions, rewards, dones
+        self.next_planes[index], self.next_features[index] = next_planes, next_features
+        self.next_blocked[index] = next_blocked
+        self.cursor = int((self.cursor + len(actions)) % self.size)
+        self.count = min(self.count + len(actions), self.size)
+
+    def sample(self, batch: int, rng: np.random.Generator):
+        index = rng.integers(0, self.count, size=batch)
+        return (torch.from_numpy(self.planes[index]).float(),
+                torch.from_numpy(self.features[index]),
+                torch.from_numpy(self.actions[index]), torch.from_numpy(self.rewards[index]),
+                torch.from_numpy(self.next_planes[index]).float(),
+                torch.from_numpy(self.next_features[index]),
+                torch.from_numpy(self.next_blocked[index]), torch.from_numpy(self.dones[index]))
+
+    def state(self) -> dict:
+        return {name: getattr(self, name) for name in (
+            'planes', 'next_planes', 'features', 'next_features', 'next_blocked', 'actions',
+            'rewards', 'dones')} | {'meta': np.array([self.size, self.cursor, self.count])}
+
+    def load(self, state) -> None:
+        for name in ('planes', 'next_planes', 'features', 'next_features', 'next_blocked',
+                     'actions', 'rewards', 'dones'):
+            setattr(self, name, state[name])
+        self.size, self.cursor, self.count = (int(v) for v in state['meta'])
+
+
+def evaluate(network: nn.Module, spec: ObservationSpec, config: TrainConfig) -> float:
+    """Return the mean coverage of the greedy network on the held-out thesis maps."""
+    episodes = thesis_episodes(config.eval_maps, 1_000_000, config.map_size)
+    games = CoverageGames(len(episodes), config.map_size, config.map_size, config.radius)
+    for game, episode in enumerate(episodes):
+        games.reset_game(game, episode.obstacles, episode.start, episode.budget)
+    observation = make_observation(spec, len(episodes))
+    network.eval()
+    while not games.done.all():
+        planes, features = observation.build(games.known, games.robot, games.budget_left)
+        with torch.no_grad():
+            q = network(torch.from_numpy(planes).float(), torch.from_numpy(features))
+        games.step(q.argmax(dim=1).numpy())
+    network.train()
+    return float(games.coverage().mean())
+
+
+def plot_learning_curve(csv_path: Path, png_path: Path) -> None:
+    """Draw reward and coverage per episode (thesis Fig. 4.1) from progress.csv."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    rows = list(csv.DictReader(csv_path.open()))
+    episodes = np.arange(1, len(rows) + 1)
+    reward = np.array([float(r['reward']) for r in rows])
+    coverage = 100 * np.array([float(r['coverage']) for r in rows])
+    window = max(1, len(rows) // 100)
+    figure, (top, bottom) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    for axis, values in ((top, reward), (bottom, coverage)):
+        axis.plot(episodes, values, alpha=0.2)
+        if len(values):
+            smooth = np.convolve(values, np.ones(window) / window, 'valid')
+            axis.plot(episodes[window - 1:], smooth)
+    top.set_ylabel('episode reward')
+    bottom.set_ylabel('coverage %')
+    bottom.set_xlabel('episode')
+    figure.tight_layout()
+    figure.savefig(png_path, dpi=100)
+    plt.close(figure)
+
+
+def train(config: TrainConfig, resume: bool = False, runs: Path = Path('runs')) -> Path:
+    """Train, checkpoint, evaluate and export; return the exported policy path."""
+    run_dir = runs / config.run_name
+    run_dir.mkdir(parents=True, exist_ok=True)
+    seed_everything(config.seed)
+    torch.set_num_threads(1)
+    rng = np.random.default_rng(config.seed)
+    size = config.map_size
+    observation = (make_observation(ObservationSpec('thesis', 12, size, size, 0), config.num_games)
+                   if config.preset == 'thesis' else make_observation(
+                       ObservationSpec('ccpp', 4, 11, 11, 18)))
+    spec = observation.spec
+    network = make_network(spec)
+    target = make_network(spec)
+    target.load_state_dict(network.state_dict())
+    optimizer = torch.optim.Adam(network.parameters(), lr=config.learning_rate)
+    memory = ReplayMemory(config.buffer_size, spec)
+    step, episodes_done, best = 0, 0, -1.0
+    checkpoint = run_dir / 'checkpoint.pt'
+    if resume and checkpoint.is_file():
+        state = torch.load(checkpoint, weights_only=False)
+        network.load_state_dict(state['network'])
+        target.load_state_dict(state['target'])
+        optimizer.load_state_dict(state['optimizer'])
+        step, episodes_done, best = state['step'], state['episodes'], state['best']
+        rng = state['rng']
+        memory.load(np.load(run_dir / 'replay.npz'))
+        print(f'resumed {run_dir} at step {step}, {memory.count} transitions in memory')
+    from torch.utils.tensorboard import SummaryWriter
+    writer = SummaryWriter(str(run_dir / 'tensorboard'))
+    progress_csv = run_dir / 'progress.csv'
+    new_csv = not (resume and progress_csv.is_file())
+    csv_file = progress_csv.open('w' if new_csv else 'a', newline='')
+    log = csv.writer(csv_file)
+    if new_csv:
+        log.writerow(['step', 'episode', 'reward', 'coverage', 'epsilon'])
+
+    games = CoverageGames(config.num_games, size, size, config.radius)
+    episode_reward = np.zeros(config.num_games)
+
+    def start_game(game: int) -> None:
+        obstacles = thesis_map(rng, size)
+        games.reset_game(game, obstacles, random_free_start(obstacles, rng),
+                         int(rng.integers(config.budget_low, config.budget_high + 1)))
+        episode_reward[game] = 0.0
+
+    for game in range(config.num_games):
+        start_game(game)
+    observation.reset(range(config.num_games))
+    planes, features = observation.build(games.known, games.robot, games.budget_left)
+    blocked = np.array([blocked_moves(games.known[g], games.robot[g])
+                        for g in range(config.num_games)])
+    recent_coverage = []
+    began = time.time()
+    bar = tqdm(total=config.total_steps, initial=step, unit='step', desc=config.run_name)
+    while step < config.total_steps:
+        epsilon = max(config.epsilon_end, config.epsilon_start - (
+            config.epsilon_start - config.epsilon_end) * step / (
+                config.epsilon_fraction * config.total_steps))
+        with torch.no_grad():
+            q = network(torch.from_numpy(planes).float(), torch.from_numpy(features)).numpy()
+        mask = blocked if config.mask_known_obstacles else np.zeros_like(blocked)
+        q = np.where(mask, -np.inf, q)
+        actions = q.argmax(axis=1)
+        explore = rng.random(config.num_games) < epsilon
+        for game in np.flatnonzero(explore):
+            allowed = np.flatnonzero(~mask[game])
+            actions[game] = rng.choice(allowed) if len(allowed) else rng.integers(4)
+        rewards, dones, _, _ = games.step(actions)
+        next_planes, next_features = observation.build(games.known, games.robot,
+                                                       games.budget_left)
+        next_blocked = np.array([blocked_moves(games.known[g], games.robot[g])
+                                 for g in range(config.num_games)])
+        memory.add(planes, features, actions, rewards, next_planes, next_features, next_blocked,
+                   dones.astype(np.float32))
+        episode_reward += rewards
+        finished = np.flatnonzero(dones)
+        for game in finished:
+            episodes_done += 1
+            coverage = float(games.coverage()[game])
+            recent_coverage = (recent_coverage + [coverage])[-200:]
+            log.writerow([step, episodes_done, f'{episode_reward[game]:.2f}', f'{coverage:.4f}',
+                          f'{epsilon:.3f}'])
+            writer.add_scalar('episode/coverage', coverage, step)
+            writer.add_scalar('episode/reward', episode_reward[game], step)
+            start_game(int(game))
+        if len(finished):
+            observation.reset(finished)
+            planes, features = observation.build(games.known, games.robot, games.budget_left)
+            blocked = np.array([blocked_moves(games.known[g], games.robot[g])
+                                for g in range(config.num_games)])
+        else:
+            planes, features, blocked = next_planes, next_features, next_blocked
+        step += config.num_games
+        bar.update(config.num_games)
+        if recent_coverage:
+            bar.set_postfix(coverage=f'{100 * np.mean(recent_coverage):.1f}%',
+                            epsilon=f'{epsilon:.2f}')
+
+        if step >= config.learning_starts:
+            for _ in range(config.updates_per_batch_step):
+                (b_planes, b_features, b_actions, b_rewards, b_next_planes, b_next_features,
+                 b_next_blocked, b_dones) = memory.sample(config.batch_size, rng)
+                with torch.no_grad():
+                    online_next = network(b_next_planes, b_next_features)
+                    if config.mask_known_obstacles:
+                        online_next = online_next.masked_fill(b_next_blocked, -1e9)
+                    best_next = online_next.argmax(dim=1, keepdim=True)  # Double DQN
+                    next_value = target(b_next_planes, b_next_features).gather(1, best_next)
+                    td_target = b_rewards + config.gamma * next_value.squeeze(1) * (1 - b_dones)
+                value = network(b_planes, b_features).gather(1, b_actions[:, None]).squeeze(1)
+                loss = nn.functional.smooth_l1_loss(value, td_target)  # Huber
+                optimizer.zero_grad()
+                loss.backward()
+                nn.utils.clip_grad_norm_(network.parameters(), 10.0)
+                optimizer.step()
+                with torch.no_grad():
+                    for p_target, p_online in zip(target.parameters(), network.parameters()):
+                        p_target.mul_(1 - config.tau).add_(config.tau * p_online)
+            if step % 1024 < config.num_games:
+                writer.add_scalar('train/loss', float(loss), step)
+
+        if step % config.eval_every < config.num_games:
+            coverage = evaluate(network, spec, config)
+            writer.add_scalar('eval/coverage', coverage, step)
+            tqdm.write(f'step {step}: held-out coverage {100 * coverage:.1f} % '
+                       f'({time.time() - began:.0f} s)')
+            if coverage > best:
+                best = coverage
+                torch.save(network.state_dict(), run_dir / 'best_network.pt')
+        if step % config.checkpoint_every < config.num_games or step >= config.total_steps:
+            save_checkpoint(run_dir, network, target, optimizer, memory, step, episodes_done,
+                            best, rng)
+    bar.close()
+    csv_file.close()
+    writer.close()
+    plot_learning_curve(progress_csv, run_dir / 'learning_curve.png')
+    if (run_dir / 'best_network.pt').is_file():
+        network.load_state_dict(torch.load(run_dir / 'best_network.pt'))
+    final = evaluate(network, spec, config)
+    return export_policy(network, spec, run_dir / 'policy.pt', {
+        'preset': config.preset, 'training': asdict(config), 'git_revision': git_revision(),
+        'evaluation': {'held_out_thesis_maps': config.eval_maps, 'seed': 1_000_000,
+                       'coverage_mean': final}, 'steps': step,
+        'training_seconds': time.time() - began})
+
+
+def save_checkpoint(run_dir, network, target, optimizer, memory, step, episodes, best,
+                    rng) -> None:
+    """Write checkpoint.pt and replay.npz atomically (write, then rename)."""
+    tmp = run_dir / 'checkpoint.pt.tmp'
+    torch.save({'network': network.state_dict(), 'target': target.state_dict(),
+                'optimizer': optimizer.state_dict(), 'step': step, 'episodes': episodes,
+                'best': best, 'rng': rng}, tmp)
+    tmp.replace(run_dir / 'checkpoint.pt')
+    with open(run_dir / 'replay.npz.tmp', 'wb') as handle:
+        np.savez(handle, **memory.state())
+    (run_dir / 'replay.npz.tmp').replace(run_dir / 'replay.npz')
+
+
+def parse_config(argv: Optional[Sequence[str]]) -> tuple:
+    parser = argparse.ArgumentParser(prog='ccpp-train', description=__doc__.split('\n')[0])
+    parser.add_argument('--preset', choices=sorted(PRESETS), default='ccpp')
+    parser.add_argument('--resume', action='store_true',
+                        help='continue from runs/<run-name>/checkpoint.pt')
+    parser.add_argument('--runs', type=Path, default=Path('runs'))
+    for spec in fields(TrainConfig):
+        if spec.name == 'preset':
+            continue
+        kind = spec.type if isinstance(spec.type, type) else eval(spec.type)
+        if kind is bool:
+            parser.add_argument('--' + spec.name.replace('_', '-'),
+                                type=lambda v: v.lower() in ('1', 'true', 'yes'), default=None)
+        else:
+            parser.add_argument('--' + spec.name.replace('_', '-'), type=kind, default=None)
+    args = parser.parse_args(argv)
+    values = dict(PRESETS[args.preset])
+    values['preset'] = args.preset
+    for spec in fields(TrainConfig):
+        given = getattr(args, spec.name, None)
+        if spec.name != 'preset' and given is not None:
+            values[spec.name] = given
+    return TrainConfig(**values), args.resume, args.runs
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    config, resume, runs = parse_config(argv)
+    path = train(config, resume, runs)
+    sidecar = json.loads(path.with_suffix('.json').read_text())
+    print(f'exported {path} (held-out coverage '
+          f'{100 * sidecar["evaluation"]["coverage_mean"]:.1f} %)')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,108 @@
+"""DQN: presets train, export, reload and act; exports match; resume continues; bad files."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from ccpp_planner.baselines import make_policy
+from ccpp_planner.dqn_model import (EgocentricObservation, load_policy, make_network,
+                                    PolicyFileError, ThesisObservation)
+from ccpp_planner.dqn_train import main as train_main
+from ccpp_planner.evaluation import play, replay_path
+from ccpp_planner.maps import garden_episodes, thesis_episodes
+
+SMOKE = ['--total-steps', '320', '--learning-starts', '64', '--eval-every', '160',
+         '--eval-maps', '4', '--checkpoint-every', '160', '--buffer-size', '1000',
+         '--batch-size', '32', '--num-games', '4']
+
+
+@pytest.fixture(scope='module')
+def trained(tmp_path_factory):
+    runs = tmp_path_factory.mktemp('runs')
+    for preset in ('ccpp', 'thesis'):
+        assert train_main(['--preset', preset, '--run-name', preset, '--runs', str(runs)]
+                          + SMOKE) == 0
+    return runs
+
+
+@pytest.mark.parametrize('preset, policy', [('ccpp', 'dqn'), ('ccpp', 'dqn+safety'),
+                                            ('thesis', 'dqn-thesis')])
+def test_each_preset_trains_exports_reloads_and_plays_legal_games(trained, preset, policy):
+    run = trained / preset
+    for name in ('policy.pt', 'policy.json', 'learning_curve.png', 'progress.csv',
+                 'checkpoint.pt'):
+        assert (run / name).is_file(), name
+    sidecar = json.loads((run / 'policy.json').read_text())
+    assert sidecar['preset'] == preset and sidecar['actions'] == ['up', 'down', 'left', 'right']
+    assert 0.0 <= sidecar['evaluation']['coverage_mean'] <= 1.0
+    agent = make_policy(policy, model=run / 'policy.pt')
+    for episode in thesis_episodes(3, seed=4):
+        result = play(agent, episode)
+        replay_path(episode, result.path)
+        assert result.moves <= episode.budget
+
+
+def test_safety_layer_never_bumps_and_covers_a_garden(trained):
+    agent = make_policy('dqn+safety', model=trained / 'ccpp' / 'policy.pt')
+    for episode in garden_episodes(2, seed=3, size=16):
+        episode.budget = 20 * int(episode.reachable.sum())
+        result = play(agent, episode)
+        assert result.bumps == 0
+        assert result.complete
+
+
+def test_exported_model_gives_the_python_networks_q_values(trained):
+    for preset, observation in (('ccpp', EgocentricObservation()),
+                                ('thesis', ThesisObservation(10, batch=8))):
+        module, spec, _ = load_policy(trained / preset / 'policy.pt')
+        network = make_network(spec)
+        state = torch.load(trained / preset / 'best_network.pt')
+        network.load_state_dict(state)
+        network.eval()
+        episodes = thesis_episodes(8, seed=21)
+        known = np.stack([np.where(e.obstacles, 2, 1).astype(np.uint8) for e in episodes])
+        robot = np.array([e.start for e in episodes])
+        planes, features = observation.build(known, robot, np.full(8, 100))
+        planes_t, features_t = torch.from_numpy(planes).float(), torch.from_numpy(features)
+        with torch.no_grad():
+            assert torch.allclose(module(planes_t, features_t), network(planes_t, features_t),
+                                  atol=1e-5)
+
+
+def test_resume_continues_the_step_counter_and_the_replay_memory(tmp_path, capsys):
+    args = ['--preset', 'ccpp', '--run-name', 'r', '--runs', str(tmp_path)] + SMOKE
+    assert train_main(args) == 0
+    first = torch.load(tmp_path / 'r' / 'checkpoint.pt', weights_only=False)
+    capsys.readouterr()
+    more = [a if a != '320' else '640' for a in args]
+    assert train_main(more + ['--resume']) == 0
+    out = capsys.readouterr().out
+    assert f'resumed {tmp_path / "r"} at step {first["step"]}, 320 transitions' in out
+    second = torch.load(tmp_path / 'r' / 'checkpoint.pt', weights_only=False)
+    assert second['step'] >= 640 > first['step']
+    replay = np.load(tmp_path / 'r' / 'replay.npz')
+    assert int(replay['meta'][2]) == 640
+
+
+def test_loader_names_the_file_on_missing_corrupt_or_mismatched_policies(trained, tmp_path):
+    with pytest.raises(PolicyFileError, match='does not exist'):
+        load_policy(tmp_path / 'none.pt')
+    corrupt = tmp_path / 'corrupt.pt'
+    corrupt.write_bytes(b'not a model')
+    (tmp_path / 'corrupt.json').write_text((trained / 'ccpp' / 'policy.json').read_text())
+    with pytest.raises(PolicyFileError, match='corrupt.pt is not a readable TorchScript'):
+        load_policy(corrupt)
+    mismatched = tmp_path / 'mismatched.pt'
+    mismatched.write_bytes((trained / 'ccpp' / 'policy.pt').read_bytes())
+    sidecar = json.loads((trained / 'ccpp' / 'policy.json').read_text())
+    sidecar['actions'] = ['left', 'right', 'up', 'down']
+    (tmp_path / 'mismatched.json').write_text(json.dumps(sidecar))
+    with pytest.raises(PolicyFileError, match='mismatched.json: action order'):
+        load_policy(mismatched)
+    sidecar['actions'] = ['up', 'down', 'left', 'right']
+    sidecar['observation']['version'] = 99
+    (tmp_path / 'mismatched.json').write_text(json.dumps(sidecar))
+    with pytest.raises(PolicyFileError, match='v99'):
+        load_policy(mismatched)
