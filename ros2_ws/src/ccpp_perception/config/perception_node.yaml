@@ -1,3 +1,29 @@
 perception_node:
   ros__parameters:
-    cloud_topic: /zed/zed_node/point_cloud/cloud_registered
+    cloud_topic: /zed/zed_node/point_cloud/cloud_registered  # PointCloud2 topic (the ZED ROS 2 wrapper default)
+    grid_topic: perception/occupancy_grid  # OccupancyGrid output topic
+    base_frame: base_link  # frame of the output grid (REP-105)
+    publish_obstacle_points: false  # also publish the obstacle points as a PointCloud2
+    camera_x: 0.25  # camera position in base_link, x forward (m)
+    camera_y: 0.0  # camera position in base_link, y left (m)
+    camera_z: 0.45  # camera height above the ground plane of base_link (m)
+    camera_roll: 0.0  # camera roll in base_link (rad)
+    camera_pitch: 0.35  # camera pitch in base_link, positive looks down (rad)
+    camera_yaw: 0.0  # camera yaw in base_link (rad)
+    min_range: 0.3  # Points nearer to the camera than this are dropped.
+    max_range: 8.0  # Points farther from the camera than this are dropped.
+    pixel_stride: 1  # Keep every n-th row and column of an organized cloud (1 keeps all).
+    voxel_size: 0.05  # Edge of the voxel grid cells.
+    outlier_neighbours: 8  # k of the statistical outlier removal (neighbours per point).
+    outlier_std_ratio: 1.0  # A point is an outlier when its mean neighbour distance exceeds mean + ratio x std.
+    ground_threshold: 0.04  # RANSAC inlier distance to the ground plane.
+    ground_max_tilt: 0.35  # Largest angle (rad) between the ground normal and base_link z.
+    ground_search_height: 0.25  # Only points within this height of the mounting ground plane are ground candidates.
+    ground_min_voxels: 150  # Fewer ground inliers than this: use the mounting ground plane (z = 0 in base_link).
+    ransac_iterations: 64  # Plane hypotheses tried by RANSAC.
+    ground_tolerance: 0.05  # Points within this height of the ground plane are ground.
+    obstacle_min_height: 0.08  # Points higher than this above the ground (and not above max) are obstacles.
+    obstacle_max_height: 0.6  # The robot height: points above it do not block the robot.
+    grid_resolution: 0.1  # Edge of an occupancy grid cell.
+    grid_size: 8.0  # Side of the square grid, centred on base_link.
+    seed: 0  # Seed of the RANSAC sampler (repeatable grids).

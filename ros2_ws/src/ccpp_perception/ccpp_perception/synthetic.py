@@ -1,0 +1,82 @@
+"""Synthetic ZED clouds: a pinhole camera ray-cast against flat ground and box obstacles.
+
+The cloud is organized (rows x cols x 4 float32: x, y, z, rgb) in the ZED wrapper's REP-103
+camera frame (x forward, y left, z up), with NaN where stereo finds nothing, depth noise growing
+with range, and sparse outliers (flying pixels), as a real ZED cloud has.
+"""
+
+from dataclasses import dataclass, field
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from ccpp_perception.pipeline import CameraMount
+
+# An obstacle: axis-aligned box in base_link (x_min, x_max, y_min, y_max, height), metres.
+Box = Tuple[float, float, float, float, float]
+
+
+@dataclass
+class ZedCamera:
+    """Pinhole intrinsics of the ZED's left camera at a resolution (HD720 by default)."""
+
+    width: int = 1280
+    height: int = 720
+    fx: float = 700.0
+    fy: float = 700.0
+    max_range: float = 12.0
+    mount: CameraMount = field(default_factory=CameraMount)
+
+    @property
+    def cx(self) -> float:
+        return (self.width - 1) / 2.0
+
+    @property
+    def cy(self) -> float:
+        return (self.height - 1) / 2.0
+
+
+def render_cloud(camera: ZedCamera, boxes: Sequence[Box] = (), rng: Optional[np.random.Generator]
+                 = None, nan_fraction: float = 0.1, outlier_fraction: float = 0.002,
+                 depth_noise: float = 0.005) -> np.ndarray:
+    """Ray-cast the ground plane z = 0 and `boxes`; return (height, width, 4) float32 points.
+
+    depth_noise is the standard deviation at 1 m; it grows with the square of the range.
+    """
+    rng = rng or np.random.default_rng(0)
+    v, u = np.mgrid[0:camera.height, 0:camera.width].astype(np.float64)
+    rays_camera = np.stack([np.ones_like(u), -(u - camera.cx) / camera.fx,
+                            -(v - camera.cy) / camera.fy], axis=-1)
+    rays_camera /= np.linalg.norm(rays_camera, axis=-1, keepdims=True)
+    rotation, origin = camera.mount.rotation(), camera.mount.translation()
+    rays = rays_camera @ rotation.T
+    hit = np.full(rays.shape[:2], np.inf)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        ground = -origin[2] / rays[..., 2]
+    hit = np.where((rays[..., 2] < 0) & (ground > 0), ground, hit)
+    for x0, x1, y0, y1, top in boxes:
+        low, high = np.array([x0, y0, 0.0]), np.array([x1, y1, top])
+        with np.errstate(divide='ignore', invalid='ignore'):
+            t_low = (low - origin) / rays
+            t_high = (high - origin) / rays
+        near = np.nanmax(np.minimum(t_low, t_high), axis=-1)
+        far = np.nanmin(np.maximum(t_low, t_high), axis=-1)
+        entering = (near <= far) & (near > 0)
+        hit = np.where(entering & (near < hit), near, hit)
+    depth = hit * (1.0 + rng.normal(0.0, depth_noise, hit.shape) * np.minimum(hit, 50.0))
+    outliers = rng.random(hit.shape) < outlier_fraction
+    depth = np.where(outliers, rng.uniform(0.5, camera.max_range, hit.shape), depth)
+    depth = np.where((depth > camera.max_range) | (rng.random(hit.shape) < nan_fraction),
+                     np.nan, depth)
+    cloud = np.empty((camera.height, camera.width, 4), dtype=np.float32)
+    cloud[..., :3] = rays_camera * depth[..., None]
+    cloud[..., 3] = np.float32(0.5)  # a grey rgb value, as a float32 like the ZED's
+    return cloud
+
+
+def garden_boxes() -> List[Box]:
+    """Return a few lawn obstacles in front of the robot: a tree trunk, a bed, a wall, a stone."""
+    return [(2.0, 2.3, -0.15, 0.15, 1.5),
+            (3.0, 3.8, 1.0, 2.0, 0.3),
+            (4.5, 4.7, -2.5, -0.5, 1.0),
+            (1.5, 1.7, -1.2, -1.0, 0.15)]

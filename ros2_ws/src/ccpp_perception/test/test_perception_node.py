@@ -1,0 +1,153 @@
+"""perception_node over real DDS: the real stereo bag, QoS compatibility, malformed clouds."""
+
+from pathlib import Path
+
+from builtin_interfaces.msg import Time
+from hypothesis import given, HealthCheck, settings, strategies as st
+from nav_msgs.msg import OccupancyGrid
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import PointCloud2, PointField
+
+from ccpp_perception.bench import TABLE_CONFIG
+from ccpp_perception.cloud_fields import xyz_view
+from ccpp_perception.messages import grid_array, zed_cloud
+from ccpp_perception.pcd_to_bag import optical_to_rep103, ZED_TOPIC
+from ccpp_perception.perception_node import PerceptionNode
+from ccpp_perception.pipeline import GROUND, OBSTACLE, ObstacleGridPipeline
+
+ROOT = Path(__file__).resolve().parents[4]
+BAG = ROOT / 'bags' / 'table_mug'
+PCD = ROOT.parent / 'shared' / 'data' / 'pointclouds' / 'table_scene_mug_stereo_textured.pcd'
+
+
+def table_parameters():
+    mount = TABLE_CONFIG['mount']
+    values = {f'camera_{a}': float(getattr(mount, a))
+              for a in ('x', 'y', 'z', 'roll', 'pitch', 'yaw')}
+    values.update({k: v for k, v in TABLE_CONFIG.items() if k != 'mount'})
+    return [Parameter(name, value=value) for name, value in values.items()]
+
+
+def start(ros, parameters=()):
+    node = ros.add(PerceptionNode(context=ros.context, parameter_overrides=list(parameters)))
+    grids = []
+    listener = ros.node('grid_listener')
+    listener.create_subscription(OccupancyGrid, 'perception/occupancy_grid', grids.append,
+                                 QoSProfile(depth=10))
+    return node, listener, grids
+
+
+def mug_centre_in_base_link():
+    """Find the mug independently of the pipeline: open3d plane fit, points above, DBSCAN."""
+    import open3d as o3d
+    cloud = o3d.io.read_point_cloud(str(PCD))
+    points = optical_to_rep103(np.asarray(cloud.points))
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    plane, _ = cloud.segment_plane(0.01, 3, 500)
+    plane = np.asarray(plane) * np.sign(plane[2])
+    height = points @ plane[:3] + plane[3]
+    above = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(
+        points[(height > 0.03) & (height < 0.3)]))
+    labels = np.asarray(above.cluster_dbscan(eps=0.02, min_points=20))
+    mug = np.asarray(above.points)[labels == np.bincount(labels[labels >= 0]).argmax()]
+    mount = TABLE_CONFIG['mount']
+    return (mug @ mount.rotation().T + mount.translation()).mean(axis=0)
+
+
+@pytest.mark.skipif(not PCD.is_file(), reason='shared data not beside the checkout')
+def test_real_stereo_bag_gives_table_ground_and_the_mug_as_the_only_obstacle(ros):
+    from rosbags.rosbag2 import Reader
+    node, listener, grids = start(ros, table_parameters())
+    publisher = listener.create_publisher(PointCloud2, ZED_TOPIC, qos_profile_sensor_data)
+    with Reader(BAG) as reader:
+        raw_clouds = [raw for _, _, raw in reader.messages()]
+    assert len(raw_clouds) >= 1
+
+    def heard():
+        publisher.publish(raw_clouds[0])
+        return bool(grids)
+
+    assert ros.spin_until(heard, timeout=20.0)
+    grid_message = grids[0]
+    assert grid_message.header.frame_id == 'base_link'
+    assert (grid_message.header.stamp.sec, grid_message.header.stamp.nanosec) == (1700000000, 0)
+    grid = grid_array(grid_message)
+    resolution = grid_message.info.resolution
+    origin = grid_message.info.origin.position
+    mug = mug_centre_in_base_link()
+    row, col = int((mug[1] - origin.y) / resolution), int((mug[0] - origin.x) / resolution)
+    assert (grid[row - 1:row + 2, col - 1:col + 2] == OBSTACLE).any(), 'mug not where it stands'
+    rows, cols = np.nonzero(grid == OBSTACLE)
+    centres = np.column_stack([origin.x + (cols + 0.5) * resolution,
+                               origin.y + (rows + 0.5) * resolution])
+    distance = np.linalg.norm(centres - mug[:2], axis=1)
+    assert distance.max() <= 0.05 + 1.5 * resolution, 'an obstacle cell away from the mug'
+    assert (grid == GROUND).sum() > 50
+    assert grid[row, col + 4] == GROUND or grid[row, col - 4] == GROUND  # table top around it
+
+
+def small_cloud(frame_id='zed_left_camera_frame'):
+    xs, ys = np.meshgrid(np.linspace(1, 3, 40), np.linspace(-1, 1, 40))
+    points = np.zeros((40, 40, 4), dtype=np.float32)
+    points[..., 0], points[..., 1], points[..., 2] = xs, ys, -0.45
+    return zed_cloud(points, Time(sec=5, nanosec=7), frame_id)
+
+
+def test_reliable_and_best_effort_publishers_are_both_accepted(ros):
+    node, listener, grids = start(ros, [Parameter('camera_pitch', value=0.0),
+                                        Parameter('camera_x', value=0.0)])
+    for reliability in (ReliabilityPolicy.RELIABLE, ReliabilityPolicy.BEST_EFFORT):
+        publisher = listener.create_publisher(
+            PointCloud2, ZED_TOPIC, QoSProfile(depth=5, reliability=reliability))
+        before = len(grids)
+
+        def heard():
+            publisher.publish(small_cloud())
+            return len(grids) > before
+
+        assert ros.spin_until(heard, timeout=10.0), reliability
+        listener.destroy_publisher(publisher)
+    assert (grids[-1].header.stamp.sec, grids[-1].header.stamp.nanosec) == (5, 7)
+    assert (grid_array(grids[-1]) == GROUND).sum() > 100
+
+
+malformed_fields = st.lists(st.builds(
+    PointField, name=st.sampled_from(['x', 'y', 'z', 'rgb', 'intensity']),
+    offset=st.integers(0, 40), datatype=st.integers(1, 8), count=st.just(1)), max_size=5)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(fields=malformed_fields, point_step=st.integers(0, 40), width=st.integers(0, 30),
+       height=st.integers(0, 3), big_endian=st.booleans(), data=st.binary(max_size=600))
+def test_malformed_clouds_never_crash_the_node_nor_publish_a_grid(
+        fields, point_step, width, height, big_endian, data):
+    from conftest import RosHarness
+    ros = RosHarness()
+    try:
+        node, listener, grids = start(ros)
+        publisher = listener.create_publisher(PointCloud2, ZED_TOPIC, qos_profile_sensor_data)
+        cloud = PointCloud2(height=height, width=width, point_step=point_step,
+                            row_step=point_step * width, is_bigendian=big_endian,
+                            fields=fields, data=data)
+        raw = serialize_message(cloud)
+        assert ros.spin_until(lambda: publisher.publish(raw) or node.clouds_received > 0, 10.0)
+        ros.spin_for(0.05)
+        names = {f.name for f in fields if f.datatype == PointField.FLOAT32}
+        if node.clouds_rejected:
+            assert not grids, 'a rejected cloud produced a grid'
+        else:
+            # Accepted only when usable: float32 x, y, z that fit and enough data.
+            assert {'x', 'y', 'z'} <= names and not big_endian and width * height > 0
+            assert len(data) >= width * height * point_step
+            assert ros.spin_until(lambda: bool(grids), 5.0)
+            points = xyz_view(fields, point_step, width, height, big_endian, data)
+            if height == 1:
+                points = points[0]
+            expected = ObstacleGridPipeline(node.params.pipeline).process(points).grid
+            assert (grid_array(grids[0]) == expected).all(), "the grid is not the pipeline's"
+    finally:
+        ros.close()
