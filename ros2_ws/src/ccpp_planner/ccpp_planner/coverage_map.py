@@ -1,0 +1,153 @@
+"""The planner's dynamic coverage map: robot-sized cells over a bounded area of the odom frame.
+
+Cells hold the thesis' states (unknown / free / obstacle / visited). Perception grids are fused
+with the robot's pose at their stamp: obstacle evidence marks a cell at once, and a marked cell is
+cleared after `clear_after` free observations in a row, so that an obstacle that moved away does
+not block the map for ever. The robot's cell becomes visited. Row r, column c is the cell whose
+lower-left corner is (origin_x + c * cell_size, origin_y + r * cell_size) in odom.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Optional, Tuple
+
+import numpy as np
+
+from ccpp_planner.coverage_game import FREE, OBSTACLE, UNKNOWN, VISITED
+from ccpp_planner.planning import path_to_nearest_unvisited
+
+Cell = Tuple[int, int]
+
+
+@dataclass(frozen=True)
+class Pose2D:
+    """A planar pose in odom: metres and radians (REP-103)."""
+
+    x: float
+    y: float
+    yaw: float
+
+
+class CoverageMap:
+    """Coverage states of a rows x cols area with square cells of `cell_size` metres."""
+
+    def __init__(self, rows: int, cols: int, cell_size: float, origin_x: float, origin_y: float,
+                 clear_after: int = 3, obstacle_fraction: float = 0.1) -> None:
+        if rows <= 0 or cols <= 0 or cell_size <= 0:
+            raise ValueError('coverage map needs rows, cols and cell_size > 0')
+        self.rows, self.cols, self.cell_size = rows, cols, cell_size
+        self.origin_x, self.origin_y = origin_x, origin_y
+        self.clear_after = clear_after
+        self.obstacle_fraction = obstacle_fraction
+        self.states = np.full((rows, cols), UNKNOWN, dtype=np.uint8)
+        self.free_streak = np.zeros((rows, cols), dtype=np.int32)
+        self.outside = np.zeros((rows, cols), dtype=bool)
+
+    def cell_of(self, x: float, y: float) -> Optional[Cell]:
+        """Return the cell holding odom point (x, y), or None outside the area."""
+        col = math.floor((x - self.origin_x) / self.cell_size)
+        row = math.floor((y - self.origin_y) / self.cell_size)
+        if 0 <= row < self.rows and 0 <= col < self.cols:
+            return row, col
+        return None
+
+    def centre_of(self, cell: Cell) -> Tuple[float, float]:
+        """Return the odom coordinates of a cell's centre."""
+        return (self.origin_x + (cell[1] + 0.5) * self.cell_size,
+                self.origin_y + (cell[0] + 0.5) * self.cell_size)
+
+    def bound_by(self, allowed: np.ndarray) -> None:
+        """Mark cells outside a prior area (False in `allowed`) as obstacles for good."""
+        self.outside = ~np.asarray(allowed, dtype=bool)
+        self.states[self.outside] = OBSTACLE
+
+    def fuse_grid(self, grid: np.ndarray, resolution: float, grid_origin: Tuple[float, float],
+                  pose: Pose2D) -> None:
+        """Fuse a robot-centred occupancy grid (100 obstacle, 0 free, -1 unseen) in base_link.
+
+        A coverage cell with obstacle evidence on at least `obstacle_fraction` of its observed
+        grid cells (or on any, when few are observed) is an obstacle; a cell observed entirely
+        free counts one free observation, and `clear_after` of them in a row clear an obstacle.
+        """
+        rows, cols = np.nonzero(grid >= 0)
+        if len(rows) == 0:
+            return
+        local_x = grid_origin[0] + (cols + 0.5) * resolution
+        local_y = grid_origin[1] + (rows + 0.5) * resolution
+        cos_yaw, sin_yaw = math.cos(pose.yaw), math.sin(pose.yaw)
+        x = pose.x + cos_yaw * local_x - sin_yaw * local_y
+        y = pose.y + sin_yaw * local_x + cos_yaw * local_y
+        cell_cols = np.floor((x - self.origin_x) / self.cell_size).astype(np.int64)
+        cell_rows = np.floor((y - self.origin_y) / self.cell_size).astype(np.int64)
+        inside = ((cell_rows >= 0) & (cell_rows < self.rows) & (cell_cols >= 0)
+                  & (cell_cols < self.cols))
+        flat = cell_rows[inside] * self.cols + cell_cols[inside]
+        blocked = grid[rows[inside], cols[inside]] == 100
+        size = self.rows * self.cols
+        observed = np.bincount(flat, minlength=size).reshape(self.rows, self.cols)
+        hits = np.bincount(flat, blocked, minlength=size).reshape(self.rows, self.cols)
+        seen = observed > 0
+        obstacle = seen & (hits > 0) & (hits >= self.obstacle_fraction * observed)
+        free = seen & (hits == 0)
+        self.free_streak[obstacle] = 0
+        self.free_streak[free] += 1
+        states = self.states
+        states[obstacle & (states != VISITED)] = OBSTACLE
+        clear = free & (states == OBSTACLE) & (self.free_streak >= self.clear_after)
+        states[clear] = FREE
+        states[free & (states == UNKNOWN)] = FREE
+        states[self.outside] = OBSTACLE
+
+    def mark_visited(self, cell: Cell) -> bool:
+        """Mark the robot's cell as visited; return whether it was new."""
+        first = self.states[cell] != VISITED
+        self.states[cell] = VISITED
+        self.free_streak[cell] = 0
+        return bool(first)
+
+    def counts(self, robot: Optional[Cell]) -> dict:
+        """Return the covered, known free and reachable-known cell counts of CoverageStatus."""
+        from scipy import ndimage
+        open_cells = (self.states == FREE) | (self.states == VISITED)
+        reachable = 0
+        if robot is not None and open_cells[robot]:
+            labels, _ = ndimage.label(open_cells)
+            reachable = int((labels == labels[robot]).sum())
+        return {'covered_cells': int((self.states == VISITED).sum()),
+                'known_free_cells': int(open_cells.sum()),
+                'reachable_known_cells': reachable}
+
+    def is_complete(self, robot: Cell) -> bool:
+        """Return whether no reachable known free cell is unvisited and no frontier is left."""
+        return (path_to_nearest_unvisited(self.states, robot) is None
+                and not self._frontier_reachable(robot))
+
+    def _frontier_reachable(self, robot: Cell) -> bool:
+        from scipy import ndimage
+        open_cells = (self.states == FREE) | (self.states == VISITED)
+        labels, _ = ndimage.label(open_cells)
+        mine = labels == labels[robot]
+        unknown = self.states == UNKNOWN
+        near = np.zeros_like(mine)
+        near[1:] |= mine[:-1]
+        near[:-1] |= mine[1:]
+        near[:, 1:] |= mine[:, :-1]
+        near[:, :-1] |= mine[:, 1:]
+        return bool((unknown & near).any())
+
+    def to_state(self) -> dict:
+        """Return what a restart needs, as arrays and numbers."""
+        return {'states': self.states.copy(), 'free_streak': self.free_streak.copy(),
+                'outside': self.outside.copy(),
+                'geometry': np.array([self.rows, self.cols, self.cell_size, self.origin_x,
+                                      self.origin_y])}
+
+    def load_state(self, state: dict) -> None:
+        """Restore a saved map; raise ValueError when its geometry differs from this map's."""
+        geometry = np.asarray(state['geometry'], dtype=float)
+        mine = np.array([self.rows, self.cols, self.cell_size, self.origin_x, self.origin_y])
+        if geometry.shape != mine.shape or not np.allclose(geometry, mine):
+            raise ValueError(f'saved map geometry {geometry.tolist()} != {mine.tolist()}')
+        self.states = np.asarray(state['states'], dtype=np.uint8).copy()
+        self.free_streak = np.asarray(state['free_streak'], dtype=np.int32).copy()
+        self.outside = np.asarray(state['outside'], dtype=bool).copy()

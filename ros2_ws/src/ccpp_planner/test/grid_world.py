@@ -1,0 +1,83 @@
+"""A minimal robot world for planner_node tests: unicycle odometry and a perfect grid sensor.
+
+`GridWorld` integrates each cmd_vel Twist for one control period into /odom and publishes the
+robot-centred perception grid (base_link, 0.1 m cells) of a known cell world, as the perception
+node would. Plain rclpy publishers and subscriptions on the test's own context.
+"""
+
+import math
+
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import OccupancyGrid, Odometry
+import numpy as np
+from rclpy.qos import QoSProfile
+
+
+class GridWorld:
+    """Obstacle cells of `cell_size` metres from the odom origin; the robot starts at `start`."""
+
+    def __init__(self, ros, obstacles: np.ndarray, start, cell_size: float = 0.5,
+                 control_rate: float = 50.0, sensor_range: float = 1.3) -> None:
+        self.ros = ros
+        self.obstacles = np.asarray(obstacles, dtype=bool)
+        self.cell_size = cell_size
+        self.dt = 1.0 / control_rate
+        self.x = (start[1] + 0.5) * cell_size
+        self.y = (start[0] + 0.5) * cell_size
+        self.yaw = 0.0
+        self.node = ros.node('grid_world')
+        self.odom_publisher = self.node.create_publisher(Odometry, '/odom', 50)
+        self.grid_publisher = self.node.create_publisher(OccupancyGrid,
+                                                         'perception/occupancy_grid',
+                                                         QoSProfile(depth=5))
+        self.commands = []
+        self.node.create_subscription(Twist, 'cmd_vel', self.on_twist, 50)
+        self.publishing_odometry = True
+        self.publishing_grids = True
+        self.sensor_cells = int(round(2 * sensor_range / 0.1))
+        self.cells_entered = set()
+
+    def robot_cell(self):
+        return (math.floor(self.y / self.cell_size), math.floor(self.x / self.cell_size))
+
+    def on_twist(self, twist: Twist) -> None:
+        self.commands.append((twist.linear.x, twist.angular.z))
+        self.yaw += twist.angular.z * self.dt
+        self.x += twist.linear.x * math.cos(self.yaw) * self.dt
+        self.y += twist.linear.x * math.sin(self.yaw) * self.dt
+        self.cells_entered.add(self.robot_cell())
+
+    def publish(self) -> None:
+        """Publish odometry and a perception grid at the current pose."""
+        stamp = self.node.get_clock().now().to_msg()
+        if self.publishing_odometry:
+            odometry = Odometry()
+            odometry.header.stamp, odometry.header.frame_id = stamp, 'odom'
+            odometry.child_frame_id = 'base_link'
+            odometry.pose.pose.position.x, odometry.pose.pose.position.y = self.x, self.y
+            odometry.pose.pose.orientation.z = math.sin(self.yaw / 2)
+            odometry.pose.pose.orientation.w = math.cos(self.yaw / 2)
+            self.odom_publisher.publish(odometry)
+        if self.publishing_grids:
+            self.grid_publisher.publish(self.sensor_grid(stamp))
+
+    def sensor_grid(self, stamp) -> OccupancyGrid:
+        n, resolution = self.sensor_cells, 0.1
+        half = n * resolution / 2
+        local = (np.arange(n) + 0.5) * resolution - half
+        lx, ly = np.meshgrid(local, local)
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        wx, wy = self.x + c * lx - s * ly, self.y + s * lx + c * ly
+        cols = np.floor(wx / self.cell_size).astype(int)
+        rows = np.floor(wy / self.cell_size).astype(int)
+        rows_n, cols_n = self.obstacles.shape
+        inside = (rows >= 0) & (rows < rows_n) & (cols >= 0) & (cols < cols_n)
+        data = np.full((n, n), -1, dtype=np.int8)
+        data[inside] = np.where(self.obstacles[rows[inside], cols[inside]], 100, 0)
+        grid = OccupancyGrid()
+        grid.header.stamp, grid.header.frame_id = stamp, 'base_link'
+        grid.info.resolution, grid.info.width, grid.info.height = resolution, n, n
+        grid.info.origin.position.x = grid.info.origin.position.y = -half
+        grid.info.origin.orientation.w = 1.0
+        grid.data = data.ravel().tolist()
+        return grid
