@@ -14,6 +14,9 @@ setup:
 demo: setup
 	@$(ENV) && bash $(ROOT)/scripts/demo.sh
 
+bench: setup
+	@$(ENV) && bash $(ROOT)/scripts/bench.sh
+
 lint: setup
 	@$(ENV) && cd $(ROOT) && flake8 && echo 'lint: clean'
 

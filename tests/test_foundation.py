@@ -68,6 +68,7 @@ def test_hd720_cloud_crosses_processes_on_best_effort_qos(ros_multiprocess, proc
 @pytest.mark.parametrize('package, executable', [
     ('ccpp_planner', 'planner_node'),
     ('ccpp_perception', 'perception_node'),
+    ('ccpp_sim', 'sim_node'),
 ])
 def test_installed_executable_starts_a_node_and_exits_cleanly_on_sigint(
         ros_multiprocess, processes, package, executable):
@@ -92,6 +93,8 @@ ROSDEP_KEYS = {
     'std_msgs': 'std_msgs', 'sensor_msgs': 'sensor_msgs', 'nav_msgs': 'nav_msgs',
     'geometry_msgs': 'geometry_msgs', 'diagnostic_msgs': 'diagnostic_msgs',
     'ccpp_msgs': 'ccpp_msgs', 'ament_index_python': 'ament_index_python',
+    'ccpp_perception': 'ccpp_perception', 'ccpp_planner': 'ccpp_planner',
+    'rosgraph_msgs': 'rosgraph_msgs',
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy',
     'yaml': 'python3-yaml', 'PIL': 'python3-pil', 'matplotlib': 'python3-matplotlib',
     'tqdm': 'python3-tqdm', 'torch': 'python3-torch', 'gymnasium': 'python3-gymnasium-pip',
@@ -100,7 +103,7 @@ ROSDEP_KEYS = {
 }
 
 
-@pytest.mark.parametrize('package', ['ccpp_planner', 'ccpp_perception'])
+@pytest.mark.parametrize('package', ['ccpp_planner', 'ccpp_perception', 'ccpp_sim'])
 def test_package_xml_declares_every_runtime_import(package):
     package_dir = ROOT / 'ros2_ws' / 'src' / package
     manifest = ElementTree.parse(package_dir / 'package.xml').getroot()

@@ -10,6 +10,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/StartCoverage.srv"
   "srv/PauseCoverage.srv"
   "srv/ResetCoverage.srv"
+  "srv/DropObstacle.srv"
   DEPENDENCIES std_msgs
 )
 

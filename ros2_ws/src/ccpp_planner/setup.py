@@ -29,6 +29,7 @@ setup(
             'ccpp-bench = ccpp_planner.bench:main',
             'ccpp-game-speed = ccpp_planner.game_speed:main',
             'ccpp-train = ccpp_planner.dqn_train:main',
+            'ccpp-policy-latency = ccpp_planner.policy_latency:main',
         ],
     },
 )

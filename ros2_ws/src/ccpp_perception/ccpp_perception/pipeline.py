@@ -110,7 +110,10 @@ class ObstacleGridPipeline:
         self.translation = c.mount.translation().astype(np.float32)
         self.cells = int(round(c.grid_size / c.grid_resolution))
         half = c.grid_size / 2.0
-        self.low = np.array([-half, -half, -c.ground_search_height - 0.5], dtype=np.float32)
+        # The mounting's ground plane z = 0 lies at the centre of a voxel layer, not on a
+        # boundary: ground voxels then sit at z = 0 instead of flipping between -/+ half a voxel.
+        below = (math.ceil((c.ground_search_height + 0.5) / c.voxel_size) + 0.5) * c.voxel_size
+        self.low = np.array([-half, -half, -below], dtype=np.float32)
         top = max(c.obstacle_max_height, c.ground_search_height) + 0.5
         self.shape = np.ceil((np.array([half, half, top]) - self.low) / c.voxel_size).astype(
             np.int64)

@@ -38,17 +38,25 @@ class ZedCamera:
 
 def render_cloud(camera: ZedCamera, boxes: Sequence[Box] = (), rng: Optional[np.random.Generator]
                  = None, nan_fraction: float = 0.1, outlier_fraction: float = 0.002,
-                 depth_noise: float = 0.005) -> np.ndarray:
+                 depth_noise: float = 0.005,
+                 robot_pose: Tuple[float, float, float] = (0.0, 0.0, 0.0)) -> np.ndarray:
     """Ray-cast the ground plane z = 0 and `boxes`; return (height, width, 4) float32 points.
 
-    depth_noise is the standard deviation at 1 m; it grows with the square of the range.
+    Boxes are axis-aligned in the world frame, in which the robot stands at `robot_pose`
+    (x, y, yaw); with the default pose the world frame is base_link. depth_noise is the standard
+    deviation at 1 m; it grows with the square of the range. Boxes beyond the camera's range are
+    skipped.
     """
     rng = rng or np.random.default_rng(0)
     v, u = np.mgrid[0:camera.height, 0:camera.width].astype(np.float64)
     rays_camera = np.stack([np.ones_like(u), -(u - camera.cx) / camera.fx,
                             -(v - camera.cy) / camera.fy], axis=-1)
     rays_camera /= np.linalg.norm(rays_camera, axis=-1, keepdims=True)
-    rotation, origin = camera.mount.rotation(), camera.mount.translation()
+    x, y, yaw = robot_pose
+    turn = np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0],
+                     [0.0, 0.0, 1.0]])
+    rotation = turn @ camera.mount.rotation()
+    origin = turn @ camera.mount.translation() + np.array([x, y, 0.0])
     rays = rays_camera @ rotation.T
     hit = np.full(rays.shape[:2], np.inf)
     with np.errstate(divide='ignore', invalid='ignore'):
@@ -56,6 +64,8 @@ def render_cloud(camera: ZedCamera, boxes: Sequence[Box] = (), rng: Optional[np.
     hit = np.where((rays[..., 2] < 0) & (ground > 0), ground, hit)
     for x0, x1, y0, y1, top in boxes:
         low, high = np.array([x0, y0, 0.0]), np.array([x1, y1, top])
+        if np.linalg.norm(np.clip(origin, low, high) - origin) > camera.max_range:
+            continue
         with np.errstate(divide='ignore', invalid='ignore'):
             t_low = (low - origin) / rays
             t_high = (high - origin) / rays

@@ -171,9 +171,9 @@ class ThesisQNetwork(nn.Module):
     def __init__(self, spec: ObservationSpec) -> None:
         super().__init__()
         self.body = nn.Sequential(
-            nn.Conv2d(spec.planes, 32, 3, padding=1), nn.ReLU(),
-            nn.Conv2d(32, 64, 3, padding=1), nn.ReLU(), nn.Flatten(),
-            nn.Linear(64 * spec.height * spec.width, 128), nn.ReLU(),
+            nn.Conv2d(spec.planes, 16, 3, padding=1), nn.ReLU(),
+            nn.Conv2d(16, 32, 3, padding=1), nn.ReLU(), nn.Flatten(),
+            nn.Linear(32 * spec.height * spec.width, 128), nn.ReLU(),
             nn.Linear(128, 128), nn.ReLU(),
             nn.Linear(128, 128), nn.ReLU(),
             nn.Linear(128, len(ACTIONS)))

@@ -72,8 +72,8 @@ class TrainConfig:
     'Environment steps before the first update.'
     updates_per_batch_step: int = 2
     'Gradient steps per batched environment step.'
-    mask_known_obstacles: bool = True
-    'Never explore into a known obstacle or the border (ccpp preset).'
+    mask_known_obstacles: bool = False
+    'Never explore or bootstrap into a known obstacle. Off: the network alone must learn bumps.'
     eval_every: int = 100_000
     'Evaluate on held-out maps every this many environment steps.'
     eval_maps: int = 100
@@ -84,8 +84,8 @@ class TrainConfig:
 
 PRESETS = {
     'ccpp': {'gamma': 0.97, 'epsilon_end': 0.02, 'epsilon_fraction': 0.3},
-    'thesis': {'preset': 'thesis', 'run_name': 'thesis', 'mask_known_obstacles': False,
-               'buffer_size': 50_000, 'batch_size': 128, 'gamma': 0.95, 'tau': 0.003},
+    'thesis': {'preset': 'thesis', 'run_name': 'thesis', 'buffer_size': 50_000,
+               'batch_size': 128, 'gamma': 0.95, 'tau': 0.003, 'updates_per_batch_step': 1},
 }
 
 

@@ -77,6 +77,10 @@ class PlannerParameters:
                                          0.001, 1.0)
     position_tolerance: float = parameter(0.05, 'distance to the cell centre that ends a move '
                                           '(m)', 0.001, 1.0)
+    look_timeout: float = parameter(2.0, 'a target cell still unknown this long after facing it '
+                                    'is taken as blocked (s)', 0.1, 60.0)
+    move_timeout: float = parameter(20.0, 'a move not finished after this long is given up and '
+                                    'its target taken as blocked (s)', 0.5, 600.0)
     state_file: str = parameter('', 'file the run is saved to; empty: not saved')
     save_period: float = parameter(10.0, 'seconds between saves of the run', 0.1, 3600.0)
     resume: bool = parameter(False, 'continue the run saved in state_file')
@@ -115,6 +119,8 @@ class PlannerNode(Node):
             angular_gain=p.angular_gain,
             heading_tolerance=p.heading_tolerance, position_tolerance=p.position_tolerance))
         self.target: Optional[Tuple[int, int]] = None
+        self.look_started: Optional[float] = None
+        self.move_started = 0.0
         self.pose: Optional[Pose2D] = None
         self.poses: Deque[Tuple[float, Pose2D]] = deque()
         self.last_odom: Optional[float] = None
@@ -272,7 +278,25 @@ class PlannerNode(Node):
                 self.save()
                 return
             self.controller.start(planner.map.centre_of(self.target))
+            self.look_started = None
+            self.move_started = self.now()
+        if self.now() - self.move_started > self.params.move_timeout:
+            self.get_logger().warning(f'move to {self.target} timed out: taken as blocked')
+            planner.map.states[self.target] = OBSTACLE
+            self.target = None
+            self.publish_stop()
+            return
         linear, angular, arrived = self.controller.command(self.pose)
+        if not arrived and not self.controller.rotating and (
+                planner.map.states[self.target] == UNKNOWN):
+            # Never drive blind: face the unknown target cell and wait for perception to see it.
+            self.look_started = self.look_started or self.now()
+            self.publish_stop()
+            if self.now() - self.look_started > self.params.look_timeout:
+                self.get_logger().info(f'target {self.target} stays unseen: taken as blocked')
+                planner.map.states[self.target] = OBSTACLE
+                self.target = None
+            return
         if arrived:
             planner.arrive(self.target)
             self.target = None

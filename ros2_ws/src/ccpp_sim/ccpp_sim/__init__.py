@@ -1,0 +1,1 @@
+"""ccpp_sim: kinematic simulator, bag recording and playback."""

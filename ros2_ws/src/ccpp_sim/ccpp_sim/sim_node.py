@@ -1,0 +1,149 @@
+"""sim_node: a kinematic stand-in for the robot and its ZED camera.
+
+Integrates cmd_vel into nav_msgs/Odometry (odom -> base_link) on a differential drive, and
+publishes a ray-cast ZED PointCloud2 in the wrapper's layout, topic and frame. The world is a
+generated garden or a file (map_server YAML or a text grid); the DropObstacle service adds an
+obstacle during a run.
+"""
+
+from dataclasses import dataclass
+import math
+from pathlib import Path
+
+from builtin_interfaces.msg import Time
+from ccpp_msgs.srv import DropObstacle
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import PointCloud2
+
+from ccpp_perception.messages import zed_cloud
+from ccpp_perception.pipeline import CameraMount
+from ccpp_perception.synthetic import render_cloud, ZedCamera
+from ccpp_planner.node_parameters import declare_parameters, parameter
+from ccpp_sim.world import RobotState, SimWorld, step_diff_drive
+
+
+@dataclass
+class SimParameters:
+    """Parameters of sim_node; defaults in config/sim_node.yaml."""
+
+    world: str = parameter('garden:7:8', 'garden:SEED:SIZE or a world file (.yaml or .txt)')
+    cell_size: float = parameter(0.5, 'world cell edge (m)', 0.05, 5.0)
+    start_x: float = parameter(0.25, 'start x in odom (m)', -1e6, 1e6)
+    start_y: float = parameter(0.25, 'start y in odom (m)', -1e6, 1e6)
+    start_yaw: float = parameter(0.0, 'start yaw (rad)', -3.1416, 3.1416)
+    physics_rate: float = parameter(50.0, 'integration and odometry rate (Hz)', 1.0, 1000.0)
+    cloud_rate: float = parameter(5.0, 'point cloud rate (Hz)', 0.1, 60.0)
+    cloud_width: int = parameter(320, 'point cloud columns (HD720 is 1280)', 16, 2208)
+    cloud_height: int = parameter(180, 'point cloud rows (HD720 is 720)', 9, 1242)
+    horizontal_fov: float = parameter(1.5, 'horizontal field of view (rad)', 0.1, 3.0)
+    max_range: float = parameter(10.0, 'farthest depth, NaN beyond (m)', 0.5, 40.0)
+    depth_noise: float = parameter(0.005, 'relative depth noise at 1 m, grows with range',
+                                   0.0, 0.1)
+    outlier_fraction: float = parameter(0.001, 'fraction of pixels with a random depth',
+                                        0.0, 0.5)
+    nan_fraction: float = parameter(0.05, 'fraction of pixels without depth', 0.0, 0.9)
+    odometry_noise: float = parameter(0.0, 'odometry noise per metre and radian', 0.0, 1.0)
+    cmd_timeout: float = parameter(0.5, 'stop when no cmd_vel for this long (s)', 0.01, 10.0)
+    camera_x: float = parameter(0.25, 'camera x in base_link (m)', -5.0, 5.0)
+    camera_z: float = parameter(0.45, 'camera height (m)', 0.0, 5.0)
+    camera_pitch: float = parameter(0.35, 'camera pitch, positive down (rad)', -1.5708, 1.5708)
+    cloud_topic: str = parameter('/zed/zed_node/point_cloud/cloud_registered', 'cloud topic')
+    camera_frame: str = parameter('zed_left_camera_frame', 'cloud frame')
+    seed: int = parameter(0, 'seed of the noise', 0, 2 ** 31 - 1)
+
+
+class SimNode(Node):
+    """Differential drive + ZED camera in a box world."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('sim_node', **kwargs)
+        p = self.params = declare_parameters(self, SimParameters)
+        if p.world.startswith('garden:'):
+            _, seed, size = p.world.split(':')
+            self.world = SimWorld.garden(int(seed), int(size), p.cell_size)
+        else:
+            self.world = SimWorld.from_file(Path(p.world), p.cell_size)
+        if self.world.is_blocked(p.start_x, p.start_y):
+            raise ValueError(f'start ({p.start_x}, {p.start_y}) is inside an obstacle')
+        self.state = RobotState(p.start_x, p.start_y, p.start_yaw)
+        self.rng = np.random.default_rng(p.seed)
+        fx = (p.cloud_width / 2) / math.tan(p.horizontal_fov / 2)
+        self.camera = ZedCamera(p.cloud_width, p.cloud_height, fx, fx, p.max_range,
+                                CameraMount(p.camera_x, 0.0, p.camera_z, 0.0, p.camera_pitch))
+        self.command = (0.0, 0.0)
+        self.last_command = -1e9
+        self.collisions = 0
+        self.odom_publisher = self.create_publisher(Odometry, '/odom', 50)
+        self.cloud_publisher = self.create_publisher(PointCloud2, p.cloud_topic,
+                                                     qos_profile_sensor_data)
+        self.create_subscription(Twist, 'cmd_vel', self.on_command, 10)
+        self.create_service(DropObstacle, 'sim/drop_obstacle', self.on_drop)
+        self.create_timer(1.0 / p.physics_rate, self.physics)
+        self.create_timer(1.0 / p.cloud_rate, self.publish_cloud)
+
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def on_command(self, twist: Twist) -> None:
+        self.command = (twist.linear.x, twist.angular.z)
+        self.last_command = self.now()
+
+    def on_drop(self, request, response):
+        cells = self.world.drop_obstacle(request.x, request.y, request.size, request.height)
+        response.success = bool(cells)
+        response.message = f'obstacle on cells {cells}' if cells else 'outside the world'
+        return response
+
+    def physics(self) -> None:
+        linear, angular = self.command
+        if self.now() - self.last_command > self.params.cmd_timeout:
+            linear = angular = 0.0
+        if not step_diff_drive(self.state, linear, angular, 1.0 / self.params.physics_rate,
+                               self.world, self.rng, self.params.odometry_noise):
+            self.collisions += 1
+            self.get_logger().warning('the robot touched an obstacle: stopped',
+                                      throttle_duration_sec=2.0)
+        odometry = Odometry()
+        odometry.header.stamp = self.get_clock().now().to_msg()
+        odometry.header.frame_id, odometry.child_frame_id = 'odom', 'base_link'
+        pose = odometry.pose.pose
+        pose.position.x, pose.position.y = self.state.x, self.state.y
+        pose.orientation.z = math.sin(self.state.yaw / 2)
+        pose.orientation.w = math.cos(self.state.yaw / 2)
+        odometry.twist.twist.linear.x = self.state.linear
+        odometry.twist.twist.angular.z = self.state.angular
+        self.odom_publisher.publish(odometry)
+
+    def publish_cloud(self) -> None:
+        p = self.params
+        stamp = self.get_clock().now().to_msg()
+        points = render_cloud(self.camera, self.world.boxes(), self.rng, p.nan_fraction,
+                              p.outlier_fraction, p.depth_noise,
+                              (self.state.x, self.state.y, self.state.yaw))
+        self.cloud_publisher.publish(zed_cloud(points, Time(sec=stamp.sec,
+                                                            nanosec=stamp.nanosec),
+                                               p.camera_frame))
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SimNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

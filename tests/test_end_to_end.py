@@ -1,0 +1,161 @@
+"""The suite end to end, each node its own process (the installed executables), own ROS domain."""
+
+import math
+import os
+from pathlib import Path
+import subprocess
+import time
+
+from ccpp_msgs.msg import CoverageStatus
+from ccpp_msgs.srv import DropObstacle
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import OccupancyGrid, Odometry
+import numpy as np
+import pytest
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from ccpp_sim.closed_loop import executable, ros_arguments, start_nodes, stop_nodes
+from ccpp_sim.world import SimWorld
+
+ROOT = Path(__file__).resolve().parents[1]
+SIM_BAG = ROOT / 'bags' / 'sim_run'
+WORLD = ROOT / 'ros2_ws' / 'src' / 'ccpp_sim' / 'worlds' / 'small_garden.txt'
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+PLANNER = {'map_rows': 8, 'map_cols': 8, 'map_origin_x': 0.0, 'map_origin_y': 0.0,
+           'autostart': True, 'budget': 120, 'max_linear': 1.0, 'max_angular': 3.0,
+           'linear_gain': 4.0, 'angular_gain': 5.0}
+
+
+def play(*arguments):
+    return [executable_of('ccpp-play'), str(SIM_BAG), '--no-progress', *arguments]
+
+
+def executable_of(name):
+    path = ROOT / 'ros2_ws' / 'install' / 'ccpp_sim' / 'lib' / 'ccpp_sim' / name
+    assert path.is_file(), f'{path} is not installed'
+    return str(path)
+
+
+def test_recorded_run_played_into_perception_and_planner_maps_its_obstacles(
+        ros_multiprocess, processes, tmp_path):
+    for name, parameters in (('perception_node', {}), ('planner_node', PLANNER)):
+        processes.append(subprocess.Popen([executable(name)] + ros_arguments(parameters),
+                                          stdout=open(tmp_path / f'{name}.log', 'w'),
+                                          stderr=subprocess.STDOUT))
+    maps, commands = [], []
+    observer = ros_multiprocess.node('observer')
+    observer.create_subscription(OccupancyGrid, 'coverage_map', maps.append, LATCHED)
+    observer.create_subscription(Twist, 'cmd_vel', commands.append, 10)
+    assert ros_multiprocess.spin_until(
+        lambda: 'planner_node' in observer.get_node_names()
+        and 'perception_node' in observer.get_node_names(), 15.0)
+    player = subprocess.Popen(play('--topics', '/zed/zed_node/point_cloud/cloud_registered',
+                                   '/odom'))
+    processes.append(player)
+    assert ros_multiprocess.spin_until(lambda: player.poll() is not None, 60.0)
+    assert player.returncode == 0
+    ros_multiprocess.spin_for(1.0)
+    world = SimWorld.from_file(WORLD, 0.5)
+    grid = np.asarray(maps[-1].data, dtype=np.int8).reshape(8, 8)
+    seen_obstacles = (grid == 100) & world.obstacles
+    assert seen_obstacles.sum() >= 2, f'obstacles of the bag not in the map:\n{grid}'
+    assert ((grid == 100) & ~world.obstacles).sum() <= 2, f'obstacles that are not there:\n{grid}'
+    assert any(abs(c.linear.x) > 0 or abs(c.angular.z) > 0 for c in commands), 'no move'
+
+
+@pytest.mark.timeout(900)
+def test_closed_loop_covers_the_garden_and_never_enters_an_obstacle_even_a_dropped_one(
+        ros_multiprocess, tmp_path):
+    config = {'sim_node': {'world': str(WORLD)}, 'perception_node': {},
+              'planner_node': dict(PLANNER, state_file=str(tmp_path / 'run.npz'))}
+    nodes = start_nodes(config, tmp_path, dict(os.environ))
+    try:
+        world = SimWorld.from_file(WORLD, 0.5)
+        observer = ros_multiprocess.node('observer')
+        poses, statuses = [], []
+        observer.create_subscription(Odometry, '/odom', lambda m: poses.append(
+            (time.monotonic(), m.pose.pose.position.x, m.pose.pose.position.y,
+             2 * math.atan2(m.pose.pose.orientation.z, m.pose.pose.orientation.w))), 50)
+        observer.create_subscription(CoverageStatus, 'coverage_status', statuses.append, LATCHED)
+        drop = observer.create_client(DropObstacle, 'sim/drop_obstacle')
+        assert ros_multiprocess.spin_until(
+            lambda: len(statuses) > 0 and statuses[-1].moves_made >= 12, 120.0)
+        # Drop a box two cells ahead of the robot (nearer, it is inside the ZED's 0.3 m
+        # minimum depth and no camera can see it).
+        _, x, y, yaw = poses[-1]
+        row, col = world.cell_of(x, y)
+        axis = round(yaw / (math.pi / 2)) % 4
+        row, col = row + 2 * (0, 1, 0, -1)[axis], col + 2 * (1, 0, -1, 0)[axis]
+        assert drop.wait_for_service(timeout_sec=5.0)
+        dropped = None
+        if 0 <= row < 8 and 0 <= col < 8 and not world.obstacles[row, col]:
+            future = drop.call_async(DropObstacle.Request(
+                x=(col + 0.5) * 0.5, y=(row + 0.5) * 0.5, size=0.34, height=0.8))
+            assert ros_multiprocess.spin_until(future.done, 5.0) and future.result().success
+            dropped = (row, col, time.monotonic())
+            world.obstacles[row, col] = True
+        assert ros_multiprocess.spin_until(
+            lambda: statuses[-1].state == CoverageStatus.STATE_DONE, 240.0), statuses[-1]
+        final = statuses[-1]
+        saved = np.load(tmp_path / 'run.npz')
+        from ccpp_planner.coverage_game import reachable_cells, VISITED
+        reachable = reachable_cells(world.obstacles, (0, 0))
+        covered = ((saved['states'] == VISITED) & reachable).sum() / reachable.sum()
+        assert covered >= 0.95, (covered, final.reason)
+        assert final.moves_made <= 120
+        for stamp, x, y, _ in poses:
+            cell = world.cell_of(x, y)
+            original = SimWorld.from_file(WORLD, 0.5).obstacles
+            assert not original[cell], f'the robot entered obstacle cell {cell}'
+            if dropped and stamp > dropped[2] + 0.5:
+                assert cell != dropped[:2], 'the robot entered the dropped obstacle'
+    finally:
+        codes = stop_nodes(nodes)
+    assert codes['planner_node'] == 0, (tmp_path / 'planner_node.log').read_text()[-2000:]
+
+
+def test_a_bag_played_at_ten_times_real_time_loses_no_reliable_message(ros_multiprocess,
+                                                                       processes):
+    received = {'/odom': 0, '/cmd_vel': 0}
+    observer = ros_multiprocess.node('counter')
+    observer.create_subscription(Odometry, '/odom', lambda m: received.__setitem__(
+        '/odom', received['/odom'] + 1), QoSProfile(depth=1000))
+    observer.create_subscription(Twist, '/cmd_vel', lambda m: received.__setitem__(
+        '/cmd_vel', received['/cmd_vel'] + 1), QoSProfile(depth=1000))
+    from rosbags.rosbag2 import Reader
+    with Reader(SIM_BAG) as reader:
+        recorded = {c.topic: c.msgcount for c in reader.connections}
+    player = subprocess.Popen(play('--rate', '10', '--topics', '/odom', '/cmd_vel'))
+    processes.append(player)
+    assert ros_multiprocess.spin_until(lambda: player.poll() is not None, 60.0)
+    assert player.returncode == 0
+    assert ros_multiprocess.spin_until(
+        lambda: received == {t: recorded[t] for t in received}, 5.0), (received, recorded)
+
+
+def test_playback_errors_name_the_bag_or_the_topic(tmp_path):
+    broken = tmp_path / 'broken'
+    broken.mkdir()
+    (broken / 'metadata.yaml').write_text('rosbag2_bagfile_information: {version: 9}\n')
+    result = subprocess.run([executable_of('ccpp-play'), str(broken), '--no-progress'],
+                            capture_output=True, text=True, timeout=30)
+    assert result.returncode == 1 and str(broken) in result.stderr
+    cut = tmp_path / 'cut'
+    cut.mkdir()
+    (cut / 'metadata.yaml').write_text((SIM_BAG / 'metadata.yaml').read_text())
+    data = (SIM_BAG / 'sim_run.mcap').read_bytes()
+    (cut / 'sim_run.mcap').write_bytes(data[:len(data) // 3])
+    result = subprocess.run([executable_of('ccpp-play'), str(cut), '--no-progress'],
+                            capture_output=True, text=True, timeout=30)
+    assert result.returncode == 1 and f'{cut}: cannot read the bag' in result.stderr
+    result = subprocess.run([executable_of('ccpp-play'), str(SIM_BAG), '--no-progress',
+                             '--topics', '/nothing'], capture_output=True, text=True, timeout=30)
+    assert result.returncode == 1 and '/nothing' in result.stderr
+
+
+@pytest.mark.parametrize('msgtype', ['ccpp_msgs/msg/NoSuchThing'])
+def test_an_unknown_message_type_is_named_with_its_topic(msgtype):
+    from ccpp_sim.play import BagError, message_class
+    with pytest.raises(BagError, match='topic /x: unknown message type'):
+        message_class('/x', msgtype)
