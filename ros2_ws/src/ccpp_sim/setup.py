@@ -27,6 +27,7 @@ setup(
             'ccpp-record = ccpp_sim.record:main',
             'ccpp-play = ccpp_sim.play:main',
             'ccpp-demo = ccpp_sim.demo:main',
+            'ccpp-soak = ccpp_sim.soak:main',
         ],
     },
 )

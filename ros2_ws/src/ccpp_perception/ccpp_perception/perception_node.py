@@ -9,6 +9,7 @@ throttled warning that says why; the node keeps running.
 
 from dataclasses import dataclass, fields
 
+from builtin_interfaces.msg import Time
 from nav_msgs.msg import OccupancyGrid
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
@@ -107,7 +108,6 @@ class PerceptionNode(Node):
             points = points[0]  # unorganized: (N, 3), no pixel stride
         result = self.pipeline.process(points)
         stamp = cloud.header.stamp
-        from builtin_interfaces.msg import Time
         ros_stamp = Time(sec=stamp.sec, nanosec=stamp.nanosec)
         self.grid_publisher.publish(occupancy_grid(result.grid, self.params.pipeline, ros_stamp,
                                                    self.params.base_frame))

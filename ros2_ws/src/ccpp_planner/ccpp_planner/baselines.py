@@ -9,8 +9,7 @@ from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from ccpp_planner.coverage_game import (ACTION_STEPS, DOWN, FREE, LEFT, OBSTACLE, RIGHT, UP,
-                                        VISITED)
+from ccpp_planner.coverage_game import ACTION_STEPS, DOWN, FREE, LEFT, RIGHT, UP
 from ccpp_planner.planning import action_towards, Cell, is_open, path_to_nearest_unvisited
 
 
@@ -249,5 +248,3 @@ class GreedyFrontierPolicy(Policy):
 
 CLASSICAL_POLICIES: Tuple[str, ...] = ('random', 'spiral', 'boustrophedon', 'spiral-bt',
                                        'boustrophedon-bt', 'greedy')
-__all__ = ['CLASSICAL_POLICIES', 'make_policy', 'Policy', 'POLICIES', 'register_policy',
-           'FREE', 'OBSTACLE', 'VISITED']

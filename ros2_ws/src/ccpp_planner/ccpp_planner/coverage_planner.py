@@ -12,9 +12,9 @@ from typing import List, Optional
 import numpy as np
 
 from ccpp_planner.baselines import neighbour, Policy
-from ccpp_planner.coverage_game import ACTION_STEPS, FREE, OBSTACLE, VISITED
+from ccpp_planner.coverage_game import ACTION_STEPS, OBSTACLE, VISITED
 from ccpp_planner.coverage_map import Cell, CoverageMap
-from ccpp_planner.planning import action_towards, path_to_nearest_unvisited
+from ccpp_planner.planning import path_to_nearest_unvisited
 
 IDLE, COVERING, PAUSED, DONE, STOPPED = range(5)  # ccpp_msgs/CoverageStatus states
 STATE_FILE_VERSION = 1
@@ -147,7 +147,3 @@ class CoveragePlanner:
         self.state = state if state in (IDLE, DONE) else PAUSED
         self.reason = 'resumed' if self.state == PAUSED else self.reason
         self.robot = cells[-1] if cells else None
-
-
-__all__ = ['COVERING', 'CoveragePlanner', 'DONE', 'FREE', 'IDLE', 'PAUSED', 'STOPPED',
-           'action_towards']

@@ -257,7 +257,6 @@ def load_policy(path: Path) -> Tuple[torch.jit.ScriptModule, ObservationSpec, Di
         module = torch.jit.load(str(path), map_location='cpu').eval()
     except Exception as error:  # torch raises RuntimeError or its own internal errors
         raise PolicyFileError(f'policy file {path} is not a readable TorchScript file: {error}')
-    builder = make_observation(spec)
     planes = torch.zeros(1, spec.planes, spec.height, spec.width)
     features = torch.zeros(1, spec.features)
     try:
@@ -267,5 +266,4 @@ def load_policy(path: Path) -> Tuple[torch.jit.ScriptModule, ObservationSpec, Di
         raise PolicyFileError(f'policy file {path} does not accept its observation: {error}')
     if tuple(q.shape) != (1, len(ACTIONS)):
         raise PolicyFileError(f'policy file {path} returns shape {tuple(q.shape)}, not (1, 4)')
-    del builder
     return module, spec, sidecar

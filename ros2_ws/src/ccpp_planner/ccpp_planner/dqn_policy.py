@@ -46,7 +46,7 @@ class DqnPolicy(Policy):
         self.patience = patience
         self.route: List[Cell] = []
         self.moves_without_new_cell = 0
-        torch.set_num_threads(1)
+        torch.set_num_threads(1)  # one decision is tiny: threads only add latency
 
     def reset(self, known, robot, budget_left):
         self.observation.reset([0])

@@ -133,6 +133,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('bag', type=Path)
     parser.add_argument('--rate', type=float, default=1.0, help='playback speed factor')
     parser.add_argument('--loop', action='store_true', help='play again and again')
+    parser.add_argument('--loops', type=int, default=0, help='with --loop: stop after N passes')
     parser.add_argument('--start-offset', type=float, default=0.0, help='skip the first seconds')
     parser.add_argument('--topics', nargs='+', help='play only these topics')
     parser.add_argument('--remap', nargs='+', default=[], help='FROM:=TO topic remappings')
@@ -141,7 +142,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = parser.parse_args(argv)
     try:
         counts = play(args.bag, args.rate, args.loop, args.start_offset, args.topics,
-                      parse_remaps(args.remap), args.clock, not args.no_progress)
+                      parse_remaps(args.remap), args.clock, not args.no_progress,
+                      loops=args.loops)
     except BagError as error:
         print(f'ccpp-play: {error}', file=sys.stderr)
         return 1
