@@ -51,7 +51,7 @@ def test_recorded_run_played_into_perception_and_planner_maps_its_obstacles(
         lambda: 'planner_node' in observer.get_node_names()
         and 'perception_node' in observer.get_node_names(), 15.0)
     player = subprocess.Popen(play('--topics', '/zed/zed_node/point_cloud/cloud_registered',
-                                   '/odom'))
+                                   '/odom', '--wait-for-subscribers', '15'))
     processes.append(player)
     assert ros_multiprocess.spin_until(lambda: player.poll() is not None, 60.0)
     assert player.returncode == 0
@@ -126,7 +126,8 @@ def test_a_bag_played_at_ten_times_real_time_loses_no_reliable_message(ros_multi
     from rosbags.rosbag2 import Reader
     with Reader(SIM_BAG) as reader:
         recorded = {c.topic: c.msgcount for c in reader.connections}
-    player = subprocess.Popen(play('--rate', '10', '--topics', '/odom', '/cmd_vel'))
+    player = subprocess.Popen(play('--rate', '10', '--topics', '/odom', '/cmd_vel',
+                                   '--wait-for-subscribers', '15'))
     processes.append(player)
     assert ros_multiprocess.spin_until(lambda: player.poll() is not None, 60.0)
     assert player.returncode == 0

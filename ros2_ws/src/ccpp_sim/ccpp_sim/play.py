@@ -56,8 +56,13 @@ def read_bag(path: Path, topics: Optional[Sequence[str]] = None):
 
 def play(path: Path, rate: float = 1.0, loop: bool = False, start_offset: float = 0.0,
          topics: Optional[Sequence[str]] = None, remap: Optional[Dict[str, str]] = None,
-         clock: bool = False, progress: bool = True, node=None, loops: int = 0) -> Dict[str, int]:
-    """Play a bag; return the messages published per topic. `loops` > 0 bounds --loop."""
+         clock: bool = False, progress: bool = True, node=None, loops: int = 0,
+         wait_for_subscribers: float = 0.0) -> Dict[str, int]:
+    """Play a bag; return the messages published per topic. `loops` > 0 bounds --loop.
+
+    With `wait_for_subscribers` > 0, playback starts once every topic has a subscriber (or after
+    that many seconds), so that a late subscriber misses nothing of a reliable topic.
+    """
     if rate <= 0:
         raise BagError('rate must be > 0')
     connections, messages = read_bag(path, topics)
@@ -81,6 +86,10 @@ def play(path: Path, rate: float = 1.0, loop: bool = False, start_offset: float 
         if clock:
             from rosgraph_msgs.msg import Clock
             clock_publisher = node.create_publisher(Clock, '/clock', QoSProfile(depth=10))
+        deadline = time.monotonic() + wait_for_subscribers
+        while time.monotonic() < deadline and not all(
+                p.get_subscription_count() > 0 for p in publishers.values()):
+            rclpy.spin_once(node, timeout_sec=0.05)
         first = messages[0][0]
         selected = [m for m in messages if m[0] - first >= start_offset * 1e9]
         pass_count = 0
@@ -138,12 +147,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--topics', nargs='+', help='play only these topics')
     parser.add_argument('--remap', nargs='+', default=[], help='FROM:=TO topic remappings')
     parser.add_argument('--clock', action='store_true', help='publish /clock from bag time')
+    parser.add_argument('--wait-for-subscribers', type=float, default=0.0, metavar='SECONDS',
+                        help='start once every topic has a subscriber (at most SECONDS)')
     parser.add_argument('--no-progress', action='store_true')
     args = parser.parse_args(argv)
     try:
         counts = play(args.bag, args.rate, args.loop, args.start_offset, args.topics,
                       parse_remaps(args.remap), args.clock, not args.no_progress,
-                      loops=args.loops)
+                      loops=args.loops, wait_for_subscribers=args.wait_for_subscribers)
     except BagError as error:
         print(f'ccpp-play: {error}', file=sys.stderr)
         return 1
