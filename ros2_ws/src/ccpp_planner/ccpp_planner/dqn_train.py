@@ -310,7 +310,7 @@ def train(config: TrainConfig, resume: bool = False, runs: Path = Path('runs')) 
                     for p_target, p_online in zip(target.parameters(), network.parameters()):
                         p_target.mul_(1 - config.tau).add_(config.tau * p_online)
             if step % 1024 < config.num_games:
-                writer.add_scalar('train/loss', float(loss), step)
+                writer.add_scalar('train/loss', loss.item(), step)
 
         if step % config.eval_every < config.num_games:
             coverage = evaluate(network, spec, config)
