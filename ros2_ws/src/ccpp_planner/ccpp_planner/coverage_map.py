@@ -32,13 +32,15 @@ class CoverageMap:
     """Coverage states of a rows x cols area with square cells of `cell_size` metres."""
 
     def __init__(self, rows: int, cols: int, cell_size: float, origin_x: float, origin_y: float,
-                 clear_after: int = 3, obstacle_fraction: float = 0.1) -> None:
+                 clear_after: int = 3, obstacle_fraction: float = 0.1,
+                 free_fraction: float = 0.5) -> None:
         if rows <= 0 or cols <= 0 or cell_size <= 0:
             raise ValueError('coverage map needs rows, cols and cell_size > 0')
         self.rows, self.cols, self.cell_size = rows, cols, cell_size
         self.origin_x, self.origin_y = origin_x, origin_y
         self.clear_after = clear_after
         self.obstacle_fraction = obstacle_fraction
+        self.free_fraction = free_fraction
         self.states = np.full((rows, cols), UNKNOWN, dtype=np.uint8)
         self.free_streak = np.zeros((rows, cols), dtype=np.int32)
         self.outside = np.zeros((rows, cols), dtype=bool)
@@ -66,8 +68,10 @@ class CoverageMap:
         """Fuse a robot-centred occupancy grid (100 obstacle, 0 free, -1 unseen) in base_link.
 
         A coverage cell with obstacle evidence on at least `obstacle_fraction` of its observed
-        grid cells (or on any, when few are observed) is an obstacle; a cell observed entirely
-        free counts one free observation, and `clear_after` of them in a row clear an obstacle.
+        grid cells is an obstacle. A cell seen with no obstacle evidence becomes free if it was
+        unknown; it counts one free observation when at least `free_fraction` of its area was
+        seen, and `clear_after` of those in a row clear an obstacle. A thin strip seen at the
+        edge of an obstacle cell (a camera cannot see right in front of it) never clears it.
         """
         rows, cols = np.nonzero(grid >= 0)
         if len(rows) == 0:
@@ -89,11 +93,13 @@ class CoverageMap:
         seen = observed > 0
         obstacle = seen & (hits > 0) & (hits >= self.obstacle_fraction * observed)
         free = seen & (hits == 0)
-        self.free_streak[obstacle] = 0
-        self.free_streak[free] += 1
+        area = (self.cell_size / resolution) ** 2
+        seen_free = free & (observed >= self.free_fraction * area)
+        self.free_streak[obstacle | (free & ~seen_free)] = 0
+        self.free_streak[seen_free] += 1
         states = self.states
         states[obstacle & (states != VISITED)] = OBSTACLE
-        clear = free & (states == OBSTACLE) & (self.free_streak >= self.clear_after)
+        clear = seen_free & (states == OBSTACLE) & (self.free_streak >= self.clear_after)
         states[clear] = FREE
         states[free & (states == UNKNOWN)] = FREE
         states[self.outside] = OBSTACLE

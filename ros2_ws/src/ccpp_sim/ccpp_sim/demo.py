@@ -21,8 +21,10 @@ import numpy as np
 from ccpp_sim.closed_loop import load_config, start_nodes, stop_nodes
 from ccpp_sim.world import SimWorld
 
-RECORDED = ['/odom', '/zed/zed_node/point_cloud/cloud_registered', '/cmd_vel',
-            '/coverage_status', '/perception/occupancy_grid']
+# The raw clouds (4.6 MB/s at 320 x 180, 5 Hz) only with --record-cloud.
+RECORDED = ['/odom', '/cmd_vel', '/coverage_status', '/coverage_map', '/coverage_path',
+            '/perception/occupancy_grid']
+CLOUD = '/zed/zed_node/point_cloud/cloud_registered'
 
 
 def share(package: str) -> Path:
@@ -134,6 +136,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--timeout', type=float, default=300.0, help='seconds before giving up')
     parser.add_argument('--config', type=Path, help='closed-loop YAML (default: bundled)')
     parser.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', 42)))
+    parser.add_argument('--record-cloud', action='store_true',
+                        help='record the ZED clouds too (large: about 4.6 MB/s)')
     args = parser.parse_args(argv)
     out = args.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
@@ -153,7 +157,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     print(f'closed loop on {world_file.name} in ROS domain {args.domain}; logs in {out}')
     processes = start_nodes(config, out / 'logs', env)
-    recorder = subprocess.Popen([sys.executable, '-m', 'ccpp_sim.record', *RECORDED,
+    topics = RECORDED + ([CLOUD] if args.record_cloud else [])
+    recorder = subprocess.Popen([sys.executable, '-m', 'ccpp_sim.record', *topics,
                                  '--out', str(bag)], env=env,
                                 stdout=open(out / 'logs' / 'record.log', 'w'),
                                 stderr=subprocess.STDOUT)

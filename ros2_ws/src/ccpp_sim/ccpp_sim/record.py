@@ -44,6 +44,8 @@ def record(topics: Sequence[str], out: Path, duration: float, discovery_timeout:
         missing = wanted - set(found)
         if missing:
             raise RuntimeError(f'no publisher found for {sorted(missing)}')
+        for msgtype in found.values():
+            register_type(typestore, msgtype)
         writer = Writer(out, version=9, storage_plugin=StoragePlugin.MCAP)
         writer.open()
         try:
@@ -74,6 +76,17 @@ def record(topics: Sequence[str], out: Path, duration: float, discovery_timeout:
             node.destroy_node()
             rclpy.try_shutdown()
     return counts
+
+
+def register_type(typestore, msgtype: str) -> None:
+    """Teach rosbags a type it does not ship (ccpp_msgs) from the installed .msg file."""
+    if msgtype in typestore.types:
+        return
+    from ament_index_python.packages import get_package_share_directory
+    from rosbags.typesys import get_types_from_msg
+    package, kind, name = msgtype.split('/')
+    definition = Path(get_package_share_directory(package)) / kind / f'{name}.msg'
+    typestore.register(get_types_from_msg(definition.read_text(), msgtype))
 
 
 def _message_class(msgtype: str):

@@ -1,0 +1,64 @@
+"""Fusing perception grids into the coverage map: pose transform, evidence, clearing."""
+
+import math
+
+import numpy as np
+
+from ccpp_planner.coverage_game import FREE, OBSTACLE, UNKNOWN, VISITED
+from ccpp_planner.coverage_map import CoverageMap, Pose2D
+
+
+def robot_grid(value_ahead, ahead=(0.3, 0.7), size=30, resolution=0.1):
+    """Return a base_link grid (3 m, 0.1 m cells), free, with `value_ahead` at x in `ahead`."""
+    grid = np.zeros((size, size), dtype=np.int8)
+    x = (np.arange(size) + 0.5) * resolution - size * resolution / 2
+    cols = (x >= ahead[0]) & (x < ahead[1])
+    rows = np.abs(x) < 0.2
+    grid[np.ix_(rows, cols)] = value_ahead
+    return grid, resolution, (-size * resolution / 2, -size * resolution / 2)
+
+
+def test_an_obstacle_ahead_lands_in_the_cell_ahead_for_any_heading():
+    for yaw, cell in ((0.0, (2, 3)), (math.pi / 2, (3, 2)), (math.pi, (2, 1))):
+        cmap = CoverageMap(5, 5, 0.5, 0.0, 0.0)
+        grid, resolution, origin = robot_grid(100)
+        cmap.fuse_grid(grid, resolution, origin, Pose2D(1.25, 1.25, yaw))
+        assert cmap.states[cell] == OBSTACLE, (yaw, cmap.states)
+        assert cmap.states[2, 2] == FREE
+
+
+def test_repeated_free_observations_clear_a_moved_obstacle():
+    cmap = CoverageMap(5, 5, 0.5, 0.0, 0.0, clear_after=3)
+    pose = Pose2D(1.25, 1.25, 0.0)
+    cmap.fuse_grid(*robot_grid(100), pose)
+    for seen in range(3):
+        assert cmap.states[2, 3] == OBSTACLE
+        cmap.fuse_grid(*robot_grid(0), pose)
+    assert cmap.states[2, 3] == FREE
+
+
+def test_a_thin_strip_seen_free_never_clears_an_obstacle():
+    cmap = CoverageMap(5, 5, 0.5, 0.0, 0.0, clear_after=3)
+    pose = Pose2D(1.25, 1.25, 0.0)
+    cmap.fuse_grid(*robot_grid(100), pose)
+    grid, resolution, origin = robot_grid(0)
+    grid[:] = -1
+    grid[13:17, 18] = 0  # one 0.1 m column (x 0.3-0.4 m) at the near edge of the cell ahead
+    for _ in range(5):
+        cmap.fuse_grid(grid, resolution, origin, pose)
+    assert cmap.states[2, 3] == OBSTACLE
+    fresh = CoverageMap(5, 5, 0.5, 0.0, 0.0)
+    fresh.fuse_grid(grid, resolution, origin, pose)
+    assert fresh.states[2, 3] == FREE and fresh.states[2, 4] == UNKNOWN
+
+
+def test_visited_cells_stay_visited_and_the_area_bound_is_kept():
+    cmap = CoverageMap(4, 4, 0.5, 0.0, 0.0)
+    assert cmap.mark_visited((1, 1)) and not cmap.mark_visited((1, 1))
+    allowed = np.ones((4, 4), dtype=bool)
+    allowed[:, 3] = False
+    cmap.bound_by(allowed)
+    cmap.fuse_grid(*robot_grid(0), Pose2D(0.75, 0.75, 0.0))
+    assert cmap.states[1, 1] == VISITED
+    assert (cmap.states[:, 3] == OBSTACLE).all()
+    assert cmap.counts((1, 1))['covered_cells'] == 1
