@@ -1,5 +1,32 @@
 planner_node:
   ros__parameters:
-    budget: 150          # movement budget of a run, moves (cell steps)
-    status_rate: 2.0     # CoverageStatus rate, Hz
-    map_frame: odom      # frame of the coverage map
+    budget: 150  # movement budget of a run, in moves (cell steps)
+    autostart: false  # start covering without waiting for start_coverage
+    model_path: ''  # TorchScript policy; empty: the shipped ccpp model
+    cell_size: 0.5  # coverage cell edge (m), about the robot size
+    map_rows: 40  # coverage map rows (along odom y)
+    map_cols: 40  # coverage map columns (along odom x)
+    map_origin_x: -10.0  # odom x of the map lower-left corner (m)
+    map_origin_y: -10.0  # odom y of the map lower-left corner (m)
+    clear_after: 3  # free observations in a row that clear an obstacle
+    map_frame: odom  # frame of the coverage map and path (REP-105)
+    grid_topic: perception/occupancy_grid  # perception grid input topic
+    odom_topic: /odom  # nav_msgs/Odometry input topic
+    prior_map_topic: ''  # optional OccupancyGrid bounding the area; empty: none
+    cmd_vel_topic: cmd_vel  # geometry_msgs/Twist output topic
+    control_rate: 20.0  # Twist rate while covering (Hz)
+    status_rate: 2.0  # CoverageStatus, map and path rate (Hz)
+    odom_timeout: 0.5  # odometry older than this stops the robot (s)
+    perception_timeout: 1.0  # a perception grid older than this stops the robot (s)
+    pose_history: 5.0  # odometry kept to place grids at their stamp (s)
+    max_linear: 0.4  # largest forward speed (m/s)
+    max_angular: 1.0  # largest turn rate (rad/s)
+    linear_gain: 1.5  # forward speed per metre to the cell centre (1/s)
+    angular_gain: 2.5  # turn rate per radian of heading error (1/s)
+    heading_tolerance: 0.08  # heading error that ends a rotation (rad)
+    position_tolerance: 0.05  # distance to the cell centre that ends a move (m)
+    look_timeout: 2.0  # a target cell still unknown this long after facing it is taken as blocked (s)
+    move_timeout: 20.0  # a move not finished after this long is given up and its target taken as blocked (s)
+    state_file: ''  # file the run is saved to; empty: not saved
+    save_period: 10.0  # seconds between saves of the run
+    resume: false  # continue the run saved in state_file
