@@ -49,8 +49,7 @@ class CoveragePlanner:
 
     def place_robot(self, cell: Cell) -> None:
         """Set the robot's cell (from odometry) and mark it visited."""
-        if self.robot is None or cell != self.robot:
-            self.robot = cell
+        self.robot = cell
         self.map.mark_visited(cell)
         if not self.counters.path or self.counters.path[-1] != cell:
             self.counters.path.append(cell)

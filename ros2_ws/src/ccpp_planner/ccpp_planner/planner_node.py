@@ -25,7 +25,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 
-from ccpp_planner.coverage_game import OBSTACLE, UNKNOWN, VISITED
+from ccpp_planner.coverage_game import FREE, OBSTACLE, UNKNOWN, VISITED
 from ccpp_planner.coverage_map import CoverageMap, Pose2D
 from ccpp_planner.coverage_planner import CoveragePlanner, COVERING, DONE, IDLE, PAUSED, STOPPED
 from ccpp_planner.dqn_model import PolicyFileError
@@ -36,7 +36,7 @@ from ccpp_planner.node_parameters import declare_parameters, parameter
 STATE_NAMES = {IDLE: 'idle', COVERING: 'covering', PAUSED: 'paused', DONE: 'done',
                STOPPED: 'stopped'}
 # OccupancyGrid values of the published coverage map.
-MAP_VALUES = {UNKNOWN: -1, 1: 0, OBSTACLE: 100, VISITED: 30}
+MAP_VALUES = {UNKNOWN: -1, FREE: 0, OBSTACLE: 100, VISITED: 30}
 
 
 @dataclass

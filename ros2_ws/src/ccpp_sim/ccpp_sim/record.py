@@ -17,6 +17,7 @@ import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from ccpp_sim.bag_qos import qos_to_bag
+from ccpp_sim.play import message_class
 
 
 def record(topics: Sequence[str], out: Path, duration: float, discovery_timeout: float = 10.0,
@@ -62,7 +63,8 @@ def record(topics: Sequence[str], out: Path, duration: float, discovery_timeout:
                     writer.write(connection, node.get_clock().now().nanoseconds, raw)
                     counts[name] += 1
 
-                node.create_subscription(_message_class(msgtype), name, store, qos, raw=True)
+                node.create_subscription(message_class(name, msgtype), name, store, qos,
+                                         raw=True)
             end = time.monotonic() + duration
             try:
                 while time.monotonic() < end:
@@ -87,13 +89,6 @@ def register_type(typestore, msgtype: str) -> None:
     package, kind, name = msgtype.split('/')
     definition = Path(get_package_share_directory(package)) / kind / f'{name}.msg'
     typestore.register(get_types_from_msg(definition.read_text(), msgtype))
-
-
-def _message_class(msgtype: str):
-    """Return the rclpy message class of 'pkg/msg/Name'."""
-    import importlib
-    package, kind, name = msgtype.split('/')
-    return getattr(importlib.import_module(f'{package}.{kind}'), name)
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
