@@ -34,11 +34,12 @@ def planner(ros, rows=6, cols=6, **overrides):
         Parameter(k, value=v) for k, v in values.items()]))
 
 
-def call(ros, node, service_type, name, **fields):
+def call(ros, world, service_type, name, **fields):
+    """Call a service while the world keeps publishing (so that no input goes stale)."""
     client = ros.node(f'client_{name}_{len(ros.nodes)}').create_client(service_type, name)
-    assert ros.spin_until(lambda: client.service_is_ready(), 5.0)
+    assert ros.spin_until(lambda: world.publish() or client.service_is_ready(), 5.0)
     future = client.call_async(service_type.Request(**fields))
-    assert ros.spin_until(future.done, 5.0)
+    assert ros.spin_until(lambda: world.publish() or future.done(), 5.0)
     return future.result()
 
 
@@ -170,16 +171,17 @@ def test_services_start_pause_resume_and_reset_the_run(ros):
                                                     statuses.append, LATCHED)
     run(ros, world, node, seconds=0.2)
     assert node.planner.state == 0
-    assert call(ros, node, StartCoverage, 'start_coverage', budget=40).success
-    assert node.planner.state == 1 and node.planner.counters.budget_left == 40
+    assert call(ros, world, StartCoverage, 'start_coverage', budget=40).success
+    # The control timer may already have started the first move: the budget is what was set.
+    assert node.planner.state == 1 and node.planner.counters.budget == 40
     run(ros, world, node, until=lambda: node.planner.counters.moves_made >= 2)
-    assert call(ros, node, PauseCoverage, 'pause_coverage', pause=True).success
+    assert call(ros, world, PauseCoverage, 'pause_coverage', pause=True).success
     assert node.planner.state == 2
     assert ros.spin_until(lambda: world.commands[-1] == (0.0, 0.0), 1.0)
-    assert not call(ros, node, PauseCoverage, 'pause_coverage', pause=True).success
-    assert call(ros, node, PauseCoverage, 'pause_coverage', pause=False).success
+    assert not call(ros, world, PauseCoverage, 'pause_coverage', pause=True).success
+    assert call(ros, world, PauseCoverage, 'pause_coverage', pause=False).success
     assert node.planner.state == 1
-    result = call(ros, node, ResetCoverage, 'reset_coverage', keep_obstacles=False)
+    result = call(ros, world, ResetCoverage, 'reset_coverage', keep_obstacles=False)
     assert result.success and node.planner.state == 0
     assert node.planner.counters.moves_made == 0
     assert ros.spin_until(lambda: statuses and statuses[-1].state == CoverageStatus.STATE_IDLE)
