@@ -25,8 +25,9 @@ from torch import nn
 from tqdm import tqdm
 
 from ccpp_planner.coverage_game import CoverageGames
-from ccpp_planner.dqn_model import (blocked_moves, export_policy, make_network,
-                                    make_observation, ObservationSpec)
+from ccpp_planner.dqn_model import (blocked_moves, EgocentricObservation, export_policy,
+                                    make_network, make_observation, ObservationSpec,
+                                    ThesisObservation)
 from ccpp_planner.maps import random_free_start, thesis_episodes, thesis_map
 
 
@@ -198,9 +199,8 @@ def train(config: TrainConfig, resume: bool = False, runs: Path = Path('runs')) 
     torch.set_num_threads(1)
     rng = np.random.default_rng(config.seed)
     size = config.map_size
-    observation = (make_observation(ObservationSpec('thesis', 12, size, size, 0), config.num_games)
-                   if config.preset == 'thesis' else make_observation(
-                       ObservationSpec('ccpp', 4, 11, 11, 18)))
+    observation = (ThesisObservation(size, config.num_games) if config.preset == 'thesis'
+                   else EgocentricObservation())
     spec = observation.spec
     network = make_network(spec)
     target = make_network(spec)

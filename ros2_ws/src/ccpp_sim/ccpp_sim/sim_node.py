@@ -76,6 +76,7 @@ class SimNode(Node):
         fx = (p.cloud_width / 2) / math.tan(p.horizontal_fov / 2)
         self.camera = ZedCamera(p.cloud_width, p.cloud_height, fx, fx, p.max_range,
                                 CameraMount(p.camera_x, 0.0, p.camera_z, 0.0, p.camera_pitch))
+        self.boxes = self.world.boxes()  # rebuilt only when an obstacle is dropped
         self.command = (0.0, 0.0)
         self.last_command = -1e9
         self.collisions = 0
@@ -96,6 +97,7 @@ class SimNode(Node):
 
     def on_drop(self, request, response):
         cells = self.world.drop_obstacle(request.x, request.y, request.size, request.height)
+        self.boxes = self.world.boxes()
         response.success = bool(cells)
         response.message = f'obstacle on cells {cells}' if cells else 'outside the world'
         return response
@@ -123,7 +125,7 @@ class SimNode(Node):
     def publish_cloud(self) -> None:
         p = self.params
         stamp = self.get_clock().now().to_msg()
-        points = render_cloud(self.camera, self.world.boxes(), self.rng, p.nan_fraction,
+        points = render_cloud(self.camera, self.boxes, self.rng, p.nan_fraction,
                               p.outlier_fraction, p.depth_noise,
                               (self.state.x, self.state.y, self.state.yaw))
         self.cloud_publisher.publish(zed_cloud(points, Time(sec=stamp.sec,
