@@ -100,6 +100,7 @@ ROSDEP_KEYS = {
     'tqdm': 'python3-tqdm', 'torch': 'python3-torch', 'gymnasium': 'python3-gymnasium-pip',
     'open3d': 'python3-open3d', 'cv2': 'python3-opencv', 'rosbags': 'python3-rosbags-pip',
     'mcap': 'python3-mcap-pip', 'tensorboard': 'python3-tensorboard-pip',
+    'numba': 'python3-numba',
 }
 
 

@@ -16,6 +16,7 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
+from ccpp_perception.cloud_cdr import read_point_cloud
 from ccpp_perception.cloud_fields import xyz_view
 from ccpp_perception.pipeline import CameraMount, ObstacleGridPipeline, PipelineConfig
 from ccpp_perception.reference import obstacle_iou, reference_grid
@@ -46,23 +47,22 @@ def time_frames(name: str, frames: Sequence[np.ndarray], config: PipelineConfig,
     """Time the whole path and each stage on `frames`; compare with the open3d reference."""
     from builtin_interfaces.msg import Time
     from rclpy.serialization import serialize_message
-    from rosbags.typesys import get_typestore, Stores
     from ccpp_perception.messages import occupancy_grid, zed_cloud
-    typestore = get_typestore(Stores.ROS2_JAZZY)
     pipeline = ObstacleGridPipeline(config)
+    pipeline.process(frames[0][..., :3])  # compile (or load) the numba loops before timing
     stages: Dict[str, List[float]] = {}
-    totals, reference_times, ious = [], [], []
+    totals, reference_times, ious, uncropped_ious = [], [], [], []
     for frame in frames:
         raw = serialize_message(zed_cloud(frame, Time(sec=1)))
         for _ in range(repeats):
             began = time.perf_counter()
-            cloud = typestore.deserialize_cdr(raw, 'sensor_msgs/msg/PointCloud2')
+            cloud = read_point_cloud(raw)
             points = xyz_view(cloud.fields, cloud.point_step, cloud.width, cloud.height,
                               cloud.is_bigendian, cloud.data)
             decoded = time.perf_counter()
             result = pipeline.process(points)
             produced = time.perf_counter()
-            occupancy_grid(result.grid, config, Time(sec=cloud.header.stamp.sec))
+            occupancy_grid(result.grid, config, Time(sec=cloud.stamp_sec))
             done = time.perf_counter()
             stages.setdefault('cdr_decode', []).append(decoded - began)
             for stage, seconds in result.stage_seconds.items():
@@ -73,6 +73,8 @@ def time_frames(name: str, frames: Sequence[np.ndarray], config: PipelineConfig,
         reference = reference_grid(frame[..., :3], config)
         reference_times.append(time.perf_counter() - began)
         ious.append(obstacle_iou(result.grid, reference))
+        uncropped_ious.append(obstacle_iou(result.grid, reference_grid(frame[..., :3], config,
+                                                                       crop=False)))
     summary = {stage: {'median_ms': 1e3 * float(np.median(v)),
                        'p95_ms': 1e3 * float(np.percentile(v, 95))} for stage, v in stages.items()}
     total = {'median_ms': 1e3 * float(np.median(totals)),
@@ -82,7 +84,8 @@ def time_frames(name: str, frames: Sequence[np.ndarray], config: PipelineConfig,
             'points_per_frame': int(frames[0].shape[0] * frames[0].shape[1]),
             'stages': summary, 'total': total, 'reference_median_ms': reference_ms,
             'speedup': reference_ms / total['median_ms'],
-            'obstacle_iou_mean': float(np.mean(ious)), 'obstacle_iou_min': float(np.min(ious))}
+            'obstacle_iou_mean': float(np.mean(ious)), 'obstacle_iou_min': float(np.min(ious)),
+            'obstacle_iou_uncropped_reference_mean': float(np.mean(uncropped_ious))}
 
 
 def print_report(report: Dict) -> None:
@@ -97,7 +100,8 @@ def print_report(report: Dict) -> None:
           f'**{total["p95_ms"]:.2f}** |')
     print(f'\nopen3d reference: {report["reference_median_ms"]:.1f} ms median; speed-up '
           f'{report["speedup"]:.1f}x; obstacle IoU with the reference: mean '
-          f'{report["obstacle_iou_mean"]:.3f}, min {report["obstacle_iou_min"]:.3f}')
+          f'{report["obstacle_iou_mean"]:.3f}, min {report["obstacle_iou_min"]:.3f} (reference '
+          f'without the crop: {report["obstacle_iou_uncropped_reference_mean"]:.3f})')
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:

@@ -1,8 +1,9 @@
 """perception_node: ZED point cloud in, robot-centred occupancy grid (base_link) out.
 
 Subscribes to the ZED wrapper's registered cloud with best-effort QoS (which matches best-effort
-and reliable publishers), takes the raw CDR bytes and reads them with rosbags (several times faster
-than rclpy's deserialisation of a 14.7 MB cloud), runs ObstacleGridPipeline and publishes a
+and reliable publishers), takes the raw CDR bytes and reads them in place with
+ccpp_perception.cloud_cdr (rclpy's deserialisation of a 14.7 MB cloud is several times slower, and
+rosbags' copies the points), runs ObstacleGridPipeline and publishes a
 nav_msgs/OccupancyGrid stamped with the cloud's stamp. Clouds it cannot use are dropped with a
 throttled warning that says why; the node keeps running.
 """
@@ -18,6 +19,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
 
+from ccpp_perception.cloud_cdr import read_point_cloud
 from ccpp_perception.cloud_fields import CloudRejected, xyz_view
 from ccpp_perception.messages import occupancy_grid, xyz_cloud
 from ccpp_perception.pipeline import CameraMount, ObstacleGridPipeline, PipelineConfig
@@ -78,8 +80,7 @@ class PerceptionNode(Node):
                                            values['base_frame'],
                                            values['publish_obstacle_points'], config)
         self.pipeline = ObstacleGridPipeline(config)
-        from rosbags.typesys import get_typestore, Stores
-        self.typestore = get_typestore(Stores.ROS2_JAZZY)
+        self.pipeline.warm_up()
         self.clouds_received = 0
         self.clouds_rejected = 0
         grid_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -95,7 +96,7 @@ class PerceptionNode(Node):
     def on_cloud(self, raw: bytes) -> None:
         self.clouds_received += 1
         try:
-            cloud = self.typestore.deserialize_cdr(raw, 'sensor_msgs/msg/PointCloud2')
+            cloud = read_point_cloud(raw)
             points = xyz_view(cloud.fields, cloud.point_step, cloud.width, cloud.height,
                               cloud.is_bigendian, cloud.data)
         except CloudRejected as reason:
@@ -107,8 +108,7 @@ class PerceptionNode(Node):
         if points.shape[0] == 1 and cloud.height == 1:
             points = points[0]  # unorganized: (N, 3), no pixel stride
         result = self.pipeline.process(points)
-        stamp = cloud.header.stamp
-        ros_stamp = Time(sec=stamp.sec, nanosec=stamp.nanosec)
+        ros_stamp = Time(sec=cloud.stamp_sec, nanosec=cloud.stamp_nanosec)
         self.grid_publisher.publish(occupancy_grid(result.grid, self.params.pipeline, ros_stamp,
                                                    self.params.base_frame))
         if self.points_publisher is not None:

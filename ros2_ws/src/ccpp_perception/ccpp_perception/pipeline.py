@@ -1,14 +1,20 @@
 """ZED point cloud -> robot-centred occupancy grid, in plain numpy (no rclpy).
 
-Stages, each timed: invalid-point removal and pixel-stride down-sampling of organized clouds,
-the camera-to-base_link transform and range limits, a voxel grid, statistical outlier removal,
-RANSAC ground estimation with a tilt limit (falling back to the mounting's ground plane), and
-classification into ground and obstacles projected onto the grid.
+Stages, each timed:
 
-The voxel grid and the outlier statistic use dense numpy arrays over the grid's footprint rather
-than open3d's voxel_down_sample and remove_statistical_outlier (k-d tree): the open3d path costs
-about 270 ms per HD720 frame on one core, this one a few tens of milliseconds (see the README's
-perception benchmark).
+1. ``crop``: invalid-point removal, range limits, the camera-to-base_link transform and the crop
+   to the grid's box (its footprint, from below the ground search band to above the robot), with
+   pixel-stride down-sampling of organized clouds;
+2. ``voxel_grid``: one centroid per occupied voxel, the voxel lattice anchored half a voxel below
+   the cropped cloud's smallest corner as open3d's voxel_down_sample anchors it;
+3. ``outlier_removal``: PCL's StatisticalOutlierRemoval rule on the centroids, with exact k nearest
+   neighbours searched on the voxel lattice;
+4. ``ground``: RANSAC plane fit with a tilt limit, falling back to the mounting's ground plane;
+5. ``projection``: classification into ground and obstacles by height, projected onto the grid.
+
+Stages 1 to 3 are loops compiled with numba (ccpp_perception.voxels): as numpy expressions over
+the 0.9 M points of an HD720 cloud the first two took about 30 ms of the frame. open3d's own calls
+on the same frame cost about 160 ms on one core (see the README's perception benchmark).
 """
 
 from dataclasses import dataclass, field
@@ -17,6 +23,10 @@ import time
 from typing import Dict, Optional, Tuple
 
 import numpy as np
+from scipy.spatial import cKDTree
+
+from ccpp_perception.voxels import (crop_packed_points, crop_points, mean_neighbour_distance,
+                                    release, voxel_centroids)
 
 OBSTACLE, GROUND, UNSEEN = 100, 0, -1
 
@@ -106,31 +116,48 @@ class ObstacleGridPipeline:
     def __init__(self, config: Optional[PipelineConfig] = None) -> None:
         self.config = config or PipelineConfig()
         c = self.config
-        self.rotation = c.mount.rotation().astype(np.float32)
-        self.translation = c.mount.translation().astype(np.float32)
+        self.rotation = c.mount.rotation()
+        self.translation = c.mount.translation()
         self.cells = int(round(c.grid_size / c.grid_resolution))
         half = c.grid_size / 2.0
-        # The mounting's ground plane z = 0 lies at the centre of a voxel layer, not on a
-        # boundary: ground voxels then sit at z = 0 instead of flipping between -/+ half a voxel.
-        below = (math.ceil((c.ground_search_height + 0.5) / c.voxel_size) + 0.5) * c.voxel_size
-        self.low = np.array([-half, -half, -below], dtype=np.float32)
-        top = max(c.obstacle_max_height, c.ground_search_height) + 0.5
-        self.shape = np.ceil((np.array([half, half, top]) - self.low) / c.voxel_size).astype(
-            np.int64)
+        below = c.ground_search_height + 0.5
+        above = max(c.obstacle_max_height, c.ground_search_height) + 0.5
+        # The crop box: the grid's footprint, from well below the ground band to above the robot.
+        self.low = np.array([-half, -half, -below])
+        self.high = np.array([half, half, above])
+        # Scratch for the voxel grid, reused every frame: the lattice may start up to half a
+        # voxel below the box, so it has two voxels to spare per axis.
+        self.max_dims = (np.ceil((self.high - self.low) / c.voxel_size) + 2).astype(np.int64)
+        self._slots = np.full(int(np.prod(self.max_dims)), -1, dtype=np.int32)
+        # Per-voxel buffers, grown to the largest cloud seen (a cloud of N points fills at most
+        # N voxels).
+        self._sums = np.empty((0, 3))
+        self._counts = np.empty(0, dtype=np.int64)
+        self._cells = np.empty(0, dtype=np.int64)
+        self._dims = self.max_dims
+        self._anchor = self.low
         self.rng = np.random.default_rng(c.seed)
-        self._scratch = np.zeros(int(np.prod(self.shape)), dtype=bool)
-        nx, ny, _ = self.shape
-        reach = 2
-        self._pad = int(reach * (nx * ny + nx + 1))
-        self._padded_scratch = np.zeros(self._scratch.size + 2 * self._pad, dtype=bool)
-        offsets = [(dx * dx + dy * dy + dz * dz, (dz * ny + dy) * nx + dx)
-                   for dz in range(-reach, reach + 1) for dy in range(-reach, reach + 1)
-                   for dx in range(-reach, reach + 1) if (dx, dy, dz) != (0, 0, 0)]
-        self._offsets = [(flat, math.sqrt(squared)) for squared, flat in sorted(offsets)]
+        self._used = 0
+        self._cropped = np.empty((0, 3))
+        self._packed_base = np.empty((3, 0), dtype=np.float32)
+        self._packed_kept = np.empty(0, dtype=np.bool_)
+        self._packed_cropped = np.empty((0, 3), dtype=np.float32)
+
+    def warm_up(self) -> None:
+        """Compile (or load from numba's cache) the loops now rather than on the first cloud."""
+        state = self.rng.bit_generator.state
+        xs, ys = np.meshgrid(np.linspace(1.0, 2.0, 8), np.linspace(-0.5, 0.5, 8))
+        ground = np.stack([xs, ys, np.zeros_like(xs)], axis=-1)  # in base_link
+        # x, y, z views into a 16-byte point, as cloud_fields.xyz_view returns them.
+        camera = np.zeros((8, 8, 4), dtype=np.float32)
+        camera[..., :3] = (ground - self.translation) @ self.rotation
+        camera.setflags(write=False)  # as the received bytes are
+        self.process(camera[..., :3])
+        self.process(camera.reshape(-1, 4)[:, :3])
+        self.rng.bit_generator.state = state
 
     def process(self, points: np.ndarray) -> GridResult:
         """Run every stage on one cloud and return the grid with per-stage times."""
-        c = self.config
         times: Dict[str, float] = {}
         clock = time.perf_counter()
 
@@ -140,85 +167,108 @@ class ObstacleGridPipeline:
             times[stage] = now - clock
             clock = now
 
-        if points.ndim == 3 and c.pixel_stride > 1:
-            points = points[::c.pixel_stride, ::c.pixel_stride]
-        # Column by column: on strided views this is several times faster than (N, 3) math.
-        # NaN points fail both range comparisons, so one mask removes invalid and out-of-range
-        # points in a single pass.
-        x, y, z = (points[..., axis].ravel() for axis in range(3))
-        with np.errstate(invalid='ignore'):
-            squared_range = x * x + y * y + z * z
-            keep = (squared_range >= c.min_range ** 2) & (squared_range <= c.max_range ** 2)
-        x, y, z = x[keep], y[keep], z[keep]
-        lap('invalid_and_range')
+        cropped, bound = self.crop(points)
+        lap('crop')
 
-        r, t = self.rotation, self.translation
-        base = [r[i, 0] * x + r[i, 1] * y + r[i, 2] * z + t[i] for i in range(3)]
-        lap('transform')
-
-        voxels = self.voxelize(base)
+        centroids = self.voxelize(cropped, bound)
         lap('voxel_grid')
 
-        voxels = self.remove_outliers(voxels)
+        centroids = self.remove_outliers(centroids)
         lap('outlier_removal')
 
-        centres = (voxels_to_index(voxels, self.shape) + 0.5) * c.voxel_size + self.low
-        plane, source = self.fit_ground(centres)
+        plane, source = self.fit_ground(centroids)
         lap('ground')
 
-        grid, obstacles = self.project(centres, plane)
+        grid, obstacles = self.project(centroids, plane)
         lap('projection')
         return GridResult(grid, plane, source, obstacles, times)
 
-    def voxelize(self, base) -> np.ndarray:
-        """Return the sorted flat indices of the occupied voxels (the grid's footprint only)."""
-        inverse = 1.0 / self.config.voxel_size
-        index = [((axis - low) * inverse) for axis, low in zip(base, self.low)]
-        inside = np.ones(len(index[0]), dtype=bool)
-        for axis, size in zip(index, self.shape):
-            inside &= (axis >= 0) & (axis < size)
-        ix, iy, iz = (axis[inside].astype(np.int64) for axis in index)
-        flat = (iz * self.shape[1] + iy) * self.shape[0] + ix
-        # A scratch array over the whole voxel grid, cleared after use instead of reallocated.
-        self._scratch[flat] = True
-        voxels = np.flatnonzero(self._scratch)
-        self._scratch[voxels] = False
-        return voxels
+    def crop(self, points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """Return the points kept by range limits and the crop box, in base_link (N, 3).
 
-    def remove_outliers(self, voxels: np.ndarray) -> np.ndarray:
-        """Statistical outlier removal over the occupied voxels, with PCL's rule.
-
-        PCL's StatisticalOutlierRemoval keeps a point whose mean distance to its k nearest
-        neighbours is at most mean + std_ratio x std over the cloud. On the voxel lattice the k
-        nearest neighbours are found exactly by visiting the offsets of a 5 x 5 x 5 block in order
-        of distance, for the voxels that still lack neighbours; a neighbour beyond the block
-        counts at the block's reach (3 voxel edges).
+        Also returns their smallest corner (x, y, z minima; infinite when none is kept).
         """
         c = self.config
-        k = c.outlier_neighbours
-        if len(voxels) == 0:
-            return voxels
-        occupied = self._padded_scratch
-        padded = voxels + self._pad
-        occupied[padded] = True
-        count = np.zeros(len(voxels), dtype=np.int32)
-        total = np.zeros(len(voxels), dtype=np.float32)
-        active = np.arange(len(voxels))
-        for offset, distance in self._offsets:
-            hit = occupied[padded[active] + offset]
-            count[active] += hit
-            total[active] += distance * hit
-            finished = count[active] >= k
-            if finished.any():
-                active = active[~finished]
-                if len(active) == 0:
-                    break
-        occupied[padded] = False
-        # One offset adds at most one neighbour and finished voxels stop, so count <= k.
-        total += (k - count) * 3.0
-        mean_distance = total / k
-        limit = mean_distance.mean() + c.outlier_std_ratio * mean_distance.std()
-        return voxels[mean_distance <= limit]
+        organized = points if points.ndim == 3 else points.reshape(1, -1, 3)
+        stride = max(1, int(c.pixel_stride)) if points.ndim == 3 else 1
+        size = organized.shape[0] * organized.shape[1]
+        packed = packed_view(organized) if stride == 1 else None
+        if packed is not None:
+            # float32 in, float32 out: half the memory traffic of the next pass.
+            if self._packed_base.shape[1] < size:
+                self._packed_base = np.empty((3, size), dtype=np.float32)
+                self._packed_kept = np.empty(size, dtype=np.bool_)
+                self._packed_cropped = np.empty((size, 3), dtype=np.float32)
+            count, *bound = crop_packed_points(
+                packed, size, c.min_range, c.max_range, self.rotation, self.translation,
+                self.low, self.high, self._packed_base, self._packed_kept, self._packed_cropped)
+            return self._packed_cropped[:count], np.array(bound)
+        if len(self._cropped) < size:
+            self._cropped = np.empty((size, 3))
+        count, *bound = crop_points(organized, stride, c.min_range, c.max_range, self.rotation,
+                                    self.translation, self.low, self.high, self._cropped)
+        return self._cropped[:count], np.array(bound)
+
+    def voxelize(self, cropped: np.ndarray, bound: Optional[np.ndarray] = None) -> np.ndarray:
+        """Return the centroid (V, 3) of the points of every occupied voxel.
+
+        The lattice is anchored half a voxel below `bound`, the smallest corner of `cropped`
+        (crop returns it), as open3d's voxel_down_sample anchors it; it stays marked in the
+        scratch array for remove_outliers, which clears it.
+        """
+        c = self.config
+        self._used = 0
+        if len(cropped) == 0:
+            return np.zeros((0, 3))
+        bound = cropped.min(axis=0) if bound is None else bound
+        if len(self._sums) < len(cropped):
+            size = min(len(cropped), len(self._slots))
+            self._sums = np.empty((size, 3))
+            self._counts = np.empty(size, dtype=np.int64)
+            self._cells = np.empty(size, dtype=np.int64)
+        anchor = bound - 0.5 * c.voxel_size  # as open3d's voxel_down_sample
+        self._anchor = anchor
+        self._dims = np.minimum(
+            np.floor((self.high - anchor) / c.voxel_size).astype(np.int64) + 1, self.max_dims)
+        self._used = voxel_centroids(cropped, anchor, c.voxel_size, self._dims, self._slots,
+                                     self._sums, self._counts, self._cells)
+        return self._sums[:self._used] / self._counts[:self._used, None]
+
+    def remove_outliers(self, centroids: np.ndarray) -> np.ndarray:
+        """Statistical outlier removal with PCL's rule, on the centroids voxelize returned.
+
+        PCL's StatisticalOutlierRemoval keeps a point whose mean distance to its k nearest
+        neighbours (itself excluded) is at most mean + std_ratio x std of that distance over the
+        cloud (sample standard deviation). Clouds of k points or fewer are kept whole.
+        """
+        c = self.config
+        mean_distance = self.mean_neighbour_distances(centroids)
+        if mean_distance is None:
+            return centroids
+        limit = mean_distance.mean() + c.outlier_std_ratio * mean_distance.std(ddof=1)
+        return centroids[mean_distance <= limit]
+
+    def mean_neighbour_distances(self, centroids: np.ndarray) -> Optional[np.ndarray]:
+        """Return each centroid's mean distance to its k nearest others; None for k or fewer.
+
+        Exact: searched on the voxel lattice that voxelize left marked (and that this clears),
+        with a k-d tree for the few isolated centroids the lattice search gives up on.
+        """
+        k = self.config.outlier_neighbours
+        used, self._used = self._used, 0
+        try:
+            if len(centroids) <= k:
+                return None
+            mean_distance = mean_neighbour_distance(centroids, self._cells[:used], self._slots,
+                                                    self._dims, self._anchor,
+                                                    self.config.voxel_size, k)
+        finally:
+            release(self._slots, self._cells, used)
+        isolated = np.flatnonzero(np.isnan(mean_distance))
+        if len(isolated):
+            distances, _ = cKDTree(centroids).query(centroids[isolated], k=k + 1, workers=1)
+            mean_distance[isolated] = distances[:, 1:].mean(axis=1)
+        return mean_distance
 
     def fit_ground(self, centres: np.ndarray) -> Tuple[np.ndarray, str]:
         """Return the ground plane (a, b, c, d with a x + b y + c z + d = 0, c > 0) and its source.
@@ -275,7 +325,17 @@ class ObstacleGridPipeline:
         return grid, centres[obstacle]
 
 
-def voxels_to_index(voxels: np.ndarray, shape: np.ndarray) -> np.ndarray:
-    """Return the (x, y, z) voxel indices of flat voxel indices."""
-    nx, ny, _ = shape
-    return np.stack([voxels % nx, (voxels // nx) % ny, voxels // (nx * ny)], axis=1)
+def packed_view(points: np.ndarray) -> Optional[np.ndarray]:
+    """Return a flat float32 view of x, y, z laid out as the ZED does (16-byte points), or None.
+
+    Matches (rows, cols, 3) float32 views whose x, y, z are consecutive and whose points follow
+    each other 16 bytes apart without row padding; the flat view then covers the fourth field of
+    every point, which the cloud's buffer holds.
+    """
+    if points.dtype != np.float32 or points.ndim != 3 or points.size == 0:
+        return None
+    rows, cols, _ = points.shape
+    if points.strides[1:] != (16, 4) or (rows > 1 and points.strides[0] != 16 * cols):
+        return None
+    return np.lib.stride_tricks.as_strided(points, shape=(rows * cols * 4,), strides=(4,),
+                                           writeable=False)

@@ -1,7 +1,11 @@
 """The reference pipeline built from open3d calls, for the benchmark's speed and IoU comparison.
 
-NaN drop -> voxel_down_sample -> remove_statistical_outlier -> segment_plane -> projection, with
-the same parameters and classification as ObstacleGridPipeline.
+NaN drop -> crop -> voxel_down_sample -> remove_statistical_outlier -> segment_plane ->
+projection, with the same parameters, crop box and classification as ObstacleGridPipeline.
+
+The crop matters for the comparison: the outlier filter's threshold is a statistic over the whole
+cloud, so voxels beyond the grid (up to max_range) would change which voxels inside it survive.
+`crop=False` gives the uncropped variant, which the benchmark reports too.
 """
 
 import numpy as np
@@ -9,9 +13,10 @@ import numpy as np
 from ccpp_perception.pipeline import GROUND, OBSTACLE, PipelineConfig, UNSEEN
 
 
-def reference_grid(points: np.ndarray, config: PipelineConfig) -> np.ndarray:
+def reference_grid(points: np.ndarray, config: PipelineConfig, crop: bool = True) -> np.ndarray:
     """Return the occupancy grid of the open3d reference pipeline for camera-frame points."""
     import open3d as o3d
+    from ccpp_perception.pipeline import ObstacleGridPipeline
     c = config
     xyz = points.reshape(-1, 3).astype(np.float64)
     xyz = xyz[np.isfinite(xyz).all(axis=1)]
@@ -19,6 +24,9 @@ def reference_grid(points: np.ndarray, config: PipelineConfig) -> np.ndarray:
     xyz = xyz[(distance >= c.min_range) & (distance <= c.max_range)]
     base = xyz @ c.mount.rotation().T + c.mount.translation()
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(base))
+    if crop:
+        box = ObstacleGridPipeline(c)
+        cloud = cloud.crop(o3d.geometry.AxisAlignedBoundingBox(box.low, box.high))
     cloud = cloud.voxel_down_sample(c.voxel_size)
     cloud, _ = cloud.remove_statistical_outlier(nb_neighbors=c.outlier_neighbours,
                                                 std_ratio=c.outlier_std_ratio)

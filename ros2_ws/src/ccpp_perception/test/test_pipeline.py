@@ -1,6 +1,7 @@
 """Each pipeline stage on small hand-built clouds, in base_link terms (camera at the origin)."""
 
 import numpy as np
+import pytest
 
 from ccpp_perception.pipeline import (CameraMount, GROUND, OBSTACLE, ObstacleGridPipeline,
                                       PipelineConfig, UNSEEN)
@@ -110,3 +111,66 @@ def test_camera_mounting_pitch_is_applied():
     grid = ObstacleGridPipeline(config).process(camera).grid
     assert grid[cell(config, 2.0, 0.0)] == GROUND
     assert (grid == OBSTACLE).sum() == 0
+
+
+def test_voxel_centroids_are_those_of_open3d_voxel_down_sample():
+    import open3d as o3d
+    config = level_camera()
+    pipeline = ObstacleGridPipeline(config)
+    rng = np.random.default_rng(3)
+    camera = rng.uniform([0.5, -2.0, -0.6], [3.5, 2.0, 0.3], size=(20000, 3))
+    cropped, bound = pipeline.crop(camera)
+    centroids = pipeline.voxelize(cropped, bound)
+    pipeline.remove_outliers(centroids)  # releases the lattice
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(camera + [0.0, 0.0, 0.5]))
+    cloud = cloud.crop(o3d.geometry.AxisAlignedBoundingBox(pipeline.low, pipeline.high))
+    expected = np.asarray(cloud.voxel_down_sample(config.voxel_size).points)
+    assert len(centroids) == len(expected)
+    order = np.lexsort(centroids.T)
+    np.testing.assert_allclose(centroids[order], expected[np.lexsort(expected.T)], atol=1e-6)
+
+
+@pytest.mark.parametrize('scene', ['surface', 'volume'])
+def test_outlier_statistic_uses_the_exact_k_nearest_neighbours(scene):
+    from scipy.spatial import cKDTree
+    config = level_camera()
+    pipeline = ObstacleGridPipeline(config)
+    rng = np.random.default_rng(5)
+    if scene == 'surface':
+        points = ground_patch(step=0.03) + rng.normal(0.0, 0.01, size=(1, 3))
+    else:  # sparse: the nearest neighbours lie one to three voxels away, in any direction
+        points = rng.uniform([1.0, -0.3, -0.4], [1.4, 0.3, -0.1], size=(1500, 3))
+    outliers = rng.uniform([0.5, -3.0, -0.4], [3.9, 3.0, 0.5], size=(60, 3))
+    cropped, bound = pipeline.crop(np.concatenate([points, outliers]))
+    centroids = pipeline.voxelize(cropped, bound)
+    mean = pipeline.mean_neighbour_distances(centroids)
+    distances, _ = cKDTree(centroids).query(centroids, k=9)
+    np.testing.assert_allclose(mean, distances[:, 1:].mean(axis=1), rtol=1e-9)
+    assert (pipeline._slots == -1).all(), 'the voxel lattice scratch is left clean'
+
+
+def test_grid_equals_the_open3d_reference_on_a_box_scene_with_outliers():
+    from ccpp_perception.reference import reference_grid
+    config = level_camera()
+    rng = np.random.default_rng(8)
+    points = np.concatenate([ground_patch(step=0.02), box_points(2.0, 2.4, -0.3, 0.1, 0.4),
+                             rng.uniform([0.5, -2.0, -0.4], [3.5, 2.0, 0.5], size=(80, 3))])
+    points += rng.normal(0.0, 0.004, size=points.shape)
+    ours = ObstacleGridPipeline(config).process(points).grid
+    assert (ours == OBSTACLE).sum() > 0
+    np.testing.assert_array_equal(ours == OBSTACLE, reference_grid(points, config) == OBSTACLE)
+
+
+def test_neighbour_search_looks_past_a_nearer_ring_when_the_centroid_sits_at_a_voxel_face():
+    from ccpp_perception.voxels import mean_neighbour_distance
+    # Unit voxels from the origin. p sits just inside the low x face of voxel (5, 5, 5); its
+    # nearest neighbour q (1.2 away) lies two voxels down x, a farther one s (1.4) in the next
+    # voxel up y. The first ring finds only s; the search must go on to find q.
+    centroids = np.array([[5.001, 5.5, 5.5], [3.801, 5.5, 5.5], [5.001, 6.9, 5.5]])
+    dims = np.array([10, 10, 10])
+    voxels = np.floor(centroids).astype(np.int64)
+    cells = (voxels[:, 2] * dims[1] + voxels[:, 1]) * dims[0] + voxels[:, 0]
+    slots = np.full(1000, -1, dtype=np.int32)
+    slots[cells] = np.arange(3)
+    mean = mean_neighbour_distance(centroids, cells, slots, dims, np.zeros(3), 1.0, 1)
+    np.testing.assert_allclose(mean, [1.2, 1.2, 1.4])
