@@ -18,7 +18,7 @@ import numpy as np
 
 from ccpp_perception.cloud_cdr import read_point_cloud
 from ccpp_perception.cloud_fields import xyz_view
-from ccpp_perception.pipeline import CameraMount, ObstacleGridPipeline, PipelineConfig
+from ccpp_perception.pipeline import CameraMount, OBSTACLE, ObstacleGridPipeline, PipelineConfig
 from ccpp_perception.reference import obstacle_iou, reference_grid
 from ccpp_perception.synthetic import garden_boxes, render_cloud, ZedCamera
 
@@ -88,6 +88,38 @@ def time_frames(name: str, frames: Sequence[np.ndarray], config: PipelineConfig,
             'obstacle_iou_uncropped_reference_mean': float(np.mean(uncropped_ious))}
 
 
+def truth_comparison(count: int) -> Dict:
+    """Compare grids of noisy HD720 frames with the grid of the same scene rendered noise-free.
+
+    Per pipeline: recall of the true obstacle cells, and false obstacle cells more than one cell
+    away from any true one, averaged over `count` frames.
+    """
+    from scipy import ndimage
+    variants = {'ours': PipelineConfig(), 'ours, pixel_stride 2': PipelineConfig(pixel_stride=2)}
+    sums: Dict[str, List[float]] = {}
+    for index in range(count):
+        rng = np.random.default_rng(100 + index)
+        shift = rng.uniform(-0.5, 0.5, size=2)
+        boxes = [(x0 + shift[0], x1 + shift[0], y0 + shift[1], y1 + shift[1], h)
+                 for x0, x1, y0, y1, h in garden_boxes()]
+        noisy = render_cloud(ZedCamera(), boxes, rng=np.random.default_rng(index))[..., :3]
+        clean = render_cloud(ZedCamera(), boxes, rng=np.random.default_rng(index),
+                             nan_fraction=0.0, outlier_fraction=0.0, depth_noise=0.0)[..., :3]
+        truth = ObstacleGridPipeline().process(clean).grid == OBSTACLE
+        near = ndimage.binary_dilation(truth)
+        grids = {name: ObstacleGridPipeline(config).process(noisy).grid
+                 for name, config in variants.items()}
+        grids['open3d reference'] = reference_grid(noisy, PipelineConfig())
+        grids['open3d reference, no crop'] = reference_grid(noisy, PipelineConfig(), crop=False)
+        for name, grid in grids.items():
+            seen = grid == OBSTACLE
+            sums.setdefault(name, []).append(((seen & truth).sum() / max(truth.sum(), 1),
+                                              (seen & ~near).sum()))
+    return {name: {'recall': float(np.mean([v[0] for v in values])),
+                   'far_false_cells': float(np.mean([v[1] for v in values]))}
+            for name, values in sums.items()}
+
+
 def print_report(report: Dict) -> None:
     print(f'\n## {report["name"]} ({report["frames"]} frames x {report["repeats"]}, '
           f'{report["points_per_frame"]:,} points each)\n')
@@ -112,6 +144,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--real-pcd', type=Path,
                         default=Path('../shared/data/pointclouds/'
                                      'table_scene_mug_stereo_textured.pcd'))
+    parser.add_argument('--truth-frames', type=int, default=0,
+                        help='also compare with noise-free renderings of this many frames')
     parser.add_argument('--out', type=Path, help='JSON file to write')
     args = parser.parse_args(argv)
     if hasattr(os, 'sched_setaffinity'):
@@ -125,6 +159,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                                    PipelineConfig(**TABLE_CONFIG), args.repeats * 4))
     for report in reports:
         print_report(report)
+    if args.truth_frames:
+        truth = truth_comparison(args.truth_frames)
+        reports.append({'name': 'noise-free truth', 'frames': args.truth_frames, **truth})
+        print(f'\n## against noise-free renderings ({args.truth_frames} HD720 frames)\n')
+        print('| grid | recall of true obstacle cells | false cells > 1 cell from any |')
+        print('|---|---|---|')
+        for name, figures in truth.items():
+            print(f'| {name} | {figures["recall"]:.3f} | {figures["far_false_cells"]:.1f} |')
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(reports, indent=2))
