@@ -10,7 +10,8 @@ from typing import Callable, Dict, List, Optional, Tuple
 import numpy as np
 
 from ccpp_planner.coverage_game import ACTION_STEPS, DOWN, FREE, LEFT, RIGHT, UP
-from ccpp_planner.planning import action_towards, Cell, is_open, path_to_nearest_unvisited
+from ccpp_planner.planning import (action_towards, Cell, is_open, onward_degree,
+                                   path_to_nearest_unvisited)
 
 
 class Policy:
@@ -178,6 +179,29 @@ class SpiralPlanner(BacktrackingPlanner):
         return self.heading
 
 
+class WarnsdorffPlanner(SpiralPlanner):
+    """Warnsdorff's rule with backtracking: fewest onward cells first.
+
+    Step onto the unvisited neighbour with the fewest onward unvisited or unknown neighbours;
+    ties go left, straight, right, back (as the spiral turns).
+
+    Warnsdorff's rule (1823, for the knight's tour) visits the cells that would otherwise become
+    dead ends first, so fewer cells are left behind to be fetched later by a backtracking path.
+    """
+
+    def local_move(self, known, robot):
+        best = None
+        order = (TURN_LEFT[self.heading], self.heading, TURN_RIGHT[self.heading],
+                 REVERSE[self.heading])
+        for rank, action in enumerate(order):
+            cell = neighbour(robot, action)
+            if is_unvisited_free(known, cell):
+                key = (onward_degree(known, cell, robot), rank)
+                if best is None or key < best[0]:
+                    best = (key, action)
+        return None if best is None else best[1]
+
+
 @register_policy('spiral')
 class OutwardSpiralPolicy(Policy):
     """The thesis' naive spiral: square legs of 1, 1, 2, 2, 3, 3, ... cells out from the start.
@@ -216,6 +240,12 @@ def backtracking_spiral(seed: int = 0) -> Policy:
     return SpiralPlanner(seed, backtracking=True)
 
 
+@register_policy('warnsdorff-bt')
+def backtracking_warnsdorff(seed: int = 0) -> Policy:
+    """Return Warnsdorff's rule with shortest-path backtracking to the nearest unvisited cell."""
+    return WarnsdorffPlanner(seed, backtracking=True)
+
+
 @register_policy('boustrophedon-bt')
 def backtracking_boustrophedon(seed: int = 0) -> Policy:
     """Return the boustrophedon with shortest-path backtracking (BA*-style)."""
@@ -247,4 +277,4 @@ class GreedyFrontierPolicy(Policy):
 
 
 CLASSICAL_POLICIES: Tuple[str, ...] = ('random', 'spiral', 'boustrophedon', 'spiral-bt',
-                                       'boustrophedon-bt', 'greedy')
+                                       'boustrophedon-bt', 'greedy', 'warnsdorff-bt')

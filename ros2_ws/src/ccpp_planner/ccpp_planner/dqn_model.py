@@ -7,9 +7,11 @@ Two presets:
   three fully connected layers of 128, 4 Q-values. Fixed map size.
 * ``ccpp`` — egocentric: a (2k+1)^2 window of the known map centred on the robot (obstacle or
   outside, free unvisited, visited, unknown), plus features: the first move and length of the
-  shortest known path to the nearest unvisited cell, the budget left, which moves are blocked, and
-  how many unvisited and unknown cells lie above, below, left and right. A multilayer perceptron
-  with a dueling head. One network runs on maps of any size.
+  shortest known path to the nearest unvisited cell, the budget left, which moves are blocked,
+  how many unvisited and unknown cells lie above, below, left and right, the heading (the last
+  move), and per move whether it lands on an unvisited cell and how many onward cells that cell
+  still has (Warnsdorff's degree). A multilayer perceptron with a dueling head. One network runs
+  on maps of any size.
 
 `export_policy` writes a frozen TorchScript file with a JSON sidecar; `load_policy` checks the
 sidecar against this code and names the file in every error.
@@ -25,9 +27,10 @@ import torch
 from torch import nn
 
 from ccpp_planner.coverage_game import ACTION_STEPS, ACTIONS, FREE, OBSTACLE, UNKNOWN, VISITED
-from ccpp_planner.planning import path_to_nearest_unvisited
+from ccpp_planner.planning import onward_degree, path_to_nearest_unvisited
 
-OBSERVATION_VERSION = 1
+# Bumped whenever a preset's observation changes: a policy file of another version is refused.
+OBSERVATION_VERSIONS = {'ccpp': 2, 'thesis': 1}
 
 
 def blocked_moves(known: np.ndarray, robot: Sequence[int]) -> np.ndarray:
@@ -49,7 +52,12 @@ class ObservationSpec:
     height: int
     width: int
     features: int
-    version: int = OBSERVATION_VERSION
+    version: int = 0
+    'Observation version of the preset; 0 means the current one of this code.'
+
+    def __post_init__(self) -> None:
+        if self.version == 0:
+            self.version = OBSERVATION_VERSIONS.get(self.preset, 0)
 
     def to_json(self) -> Dict:
         """Return the spec as a JSON-ready dict."""
@@ -60,19 +68,37 @@ class EgocentricObservation:
     """The ccpp preset's observation: a window around the robot plus path and budget features."""
 
     PLANES = 4
-    FEATURES = 4 + 1 + 1 + 4 + 8
+    FEATURES = 4 + 1 + 1 + 4 + 8 + 4 + 4 + 4
 
     def __init__(self, window_radius: int = 5, budget_scale: float = 150.0) -> None:
         self.window_radius = window_radius
         self.budget_scale = budget_scale
         side = 2 * window_radius + 1
         self.spec = ObservationSpec('ccpp', self.PLANES, side, side, self.FEATURES)
+        # The heading is the one piece of history: the direction of each game's last move.
+        self.last_robot = np.full((0, 2), -2, dtype=np.int64)
+        self.heading = np.full(0, -1, dtype=np.int64)
 
     def reset(self, games: Sequence[int]) -> None:
-        """Start new episodes (this observation keeps no history)."""
+        """Start new episodes: forget the heading of `games`."""
+        games = [g for g in games if g < len(self.heading)]
+        self.last_robot[games] = -2
+        self.heading[games] = -1
+
+    def _track_heading(self, robot: np.ndarray) -> None:
+        """Update each game's heading from how its robot moved since the last build."""
+        if len(self.heading) != len(robot):
+            self.last_robot = np.full((len(robot), 2), -2, dtype=np.int64)
+            self.heading = np.full(len(robot), -1, dtype=np.int64)
+        step = (np.asarray(robot, dtype=np.int64) - self.last_robot).tolist()
+        steps = ACTION_STEPS.tolist()
+        for game, move in enumerate(step):
+            if move in steps:
+                self.heading[game] = steps.index(move)
+        self.last_robot = np.array(robot, dtype=np.int64).reshape(-1, 2)
 
     def build_one(self, known: np.ndarray, robot: Sequence[int], budget_left: int,
-                  planes: np.ndarray, features: np.ndarray) -> None:
+                  planes: np.ndarray, features: np.ndarray, heading: int = -1) -> None:
         """Write one game's observation into `planes` (C, h, w) and `features` (F,)."""
         k = self.window_radius
         rows, cols = known.shape
@@ -104,17 +130,25 @@ class EgocentricObservation:
             counts = (cells[:row].sum(), cells[row + 1:].sum(), cells[:, :col].sum(),
                       cells[:, col + 1:].sum())
             features[offset:offset + 4] = np.minimum(np.array(counts) / scale, 1.0)
+        if heading >= 0:
+            features[18 + heading] = 1.0
+        for action, (d_row, d_col) in enumerate(ACTION_STEPS.tolist()):
+            cell = (row + d_row, col + d_col)
+            if 0 <= cell[0] < rows and 0 <= cell[1] < cols and known[cell] == FREE:
+                features[22 + action] = 1.0
+                features[26 + action] = onward_degree(known, cell, robot) / 3.0
 
     def build(self, known: np.ndarray, robot: np.ndarray,
               budget_left: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """Return (planes uint8 (B, C, h, w), features float32 (B, F)) for a batch of games."""
         batch = len(robot)
         spec = self.spec
+        self._track_heading(robot)
         planes = np.zeros((batch, spec.planes, spec.height, spec.width), dtype=np.uint8)
         features = np.zeros((batch, spec.features), dtype=np.float32)
         for game in range(batch):
             self.build_one(known[game], robot[game], int(budget_left[game]), planes[game],
-                           features[game])
+                           features[game], int(self.heading[game]))
         return planes, features
 
 
@@ -250,9 +284,10 @@ def load_policy(path: Path) -> Tuple[torch.jit.ScriptModule, ObservationSpec, Di
         spec = ObservationSpec(**sidecar['observation'])
     except (KeyError, TypeError) as error:
         raise PolicyFileError(f'{sidecar_file}: bad observation spec ({error})')
-    if spec.version != OBSERVATION_VERSION or spec.preset not in ('ccpp', 'thesis'):
+    current = OBSERVATION_VERSIONS.get(spec.preset)
+    if current is None or spec.version != current:
         raise PolicyFileError(f'{sidecar_file}: observation {spec.preset} v{spec.version} is not '
-                              f'what this code builds (v{OBSERVATION_VERSION})')
+                              f'what this code builds (v{current})')
     try:
         module = torch.jit.load(str(path), map_location='cpu').eval()
     except Exception as error:  # torch raises RuntimeError or its own internal errors

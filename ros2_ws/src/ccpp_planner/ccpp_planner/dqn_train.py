@@ -1,5 +1,11 @@
 """ccpp-train: Double DQN on the batched coverage game, read top to bottom (cleanrl dqn.py style).
 
+The ccpp preset learns from demonstrations as DQfD does (Hester et al., "Deep Q-learning from
+Demonstrations", AAAI 2018): a classical planner plays `demo_transitions` moves into a separate
+replay memory, the network is pre-trained on them, and every later minibatch mixes demonstrations
+in, with a large-margin loss that keeps the demonstrated move's Q-value above the others unless
+the TD targets say otherwise. The agent then improves on the demonstrator by its own experience.
+
     ccpp-train --preset ccpp --total-steps 2000000 --run-name ccpp
     ccpp-train --preset thesis --total-steps 2000000 --run-name thesis
     ccpp-train --preset ccpp --run-name ccpp --resume      # continue after an interruption
@@ -61,6 +67,8 @@ class TrainConfig:
     'Adam learning rate.'
     gamma: float = 0.95
     'Discount factor.'
+    n_step: int = 1
+    'Steps summed into each TD target (n-step returns; 1: the plain one-step target).'
     tau: float = 0.003
     'Soft update rate of the target network.'
     epsilon_start: float = 1.0
@@ -81,10 +89,25 @@ class TrainConfig:
     'Held-out thesis maps (seed 1_000_000) of each evaluation.'
     checkpoint_every: int = 200_000
     'Save a checkpoint every this many environment steps.'
+    demonstrator: str = ''
+    ('Policy whose moves seed a demonstration memory (DQfD): a classical planner, or `rollout`, '
+     'the privileged teacher of ccpp_planner.teachers; empty: none.')
+    demo_transitions: int = 0
+    'Demonstrated moves generated before training (regenerated the same on --resume).'
+    pretrain_updates: int = 0
+    'Gradient steps on demonstrations alone before the agent plays.'
+    demo_fraction: float = 0.25
+    'Share of every minibatch drawn from the demonstrations.'
+    margin: float = 0.5
+    'Large-margin loss: the demonstrated move must beat the others by this much.'
+    margin_weight: float = 1.0
+    'Weight of the large-margin loss against the TD loss.'
 
 
 PRESETS = {
-    'ccpp': {'gamma': 0.97, 'epsilon_end': 0.02, 'epsilon_fraction': 0.3},
+    'ccpp': {'gamma': 0.97, 'epsilon_start': 0.2, 'epsilon_end': 0.01, 'epsilon_fraction': 0.3,
+             'n_step': 5, 'demonstrator': 'warnsdorff-bt', 'demo_transitions': 200_000,
+             'pretrain_updates': 20_000, 'learning_starts': 2_000},
     'thesis': {'preset': 'thesis', 'run_name': 'thesis', 'buffer_size': 50_000,
                'batch_size': 128, 'gamma': 0.95, 'tau': 0.003, 'updates_per_batch_step': 1},
 }
@@ -117,37 +140,133 @@ class ReplayMemory:
         self.actions = np.zeros(size, dtype=np.int64)
         self.rewards = np.zeros(size, dtype=np.float32)
         self.dones = np.zeros(size, dtype=np.float32)
+        self.discounts = np.zeros(size, dtype=np.float32)
         self.size, self.cursor, self.count = size, 0, 0
 
     def add(self, planes, features, actions, rewards, next_planes, next_features, next_blocked,
-            dones) -> None:
+            dones, discounts) -> None:
+        """Store transitions; `rewards` are n-step sums, `discounts` gamma^n of each."""
         index = (self.cursor + np.arange(len(actions))) % self.size
         self.planes[index], self.features[index] = planes, features
         self.actions[index], self.rewards[index], self.dones[index] = actions, rewards, dones
+        self.discounts[index] = discounts
         self.next_planes[index], self.next_features[index] = next_planes, next_features
         self.next_blocked[index] = next_blocked
         self.cursor = int((self.cursor + len(actions)) % self.size)
         self.count = min(self.count + len(actions), self.size)
 
     def sample(self, batch: int, rng: np.random.Generator):
-        index = rng.integers(0, self.count, size=batch)
+        return self.sample_index(rng.integers(0, self.count, size=batch))
+
+    def sample_index(self, index: np.ndarray):
         return (torch.from_numpy(self.planes[index]).float(),
                 torch.from_numpy(self.features[index]),
                 torch.from_numpy(self.actions[index]), torch.from_numpy(self.rewards[index]),
                 torch.from_numpy(self.next_planes[index]).float(),
                 torch.from_numpy(self.next_features[index]),
-                torch.from_numpy(self.next_blocked[index]), torch.from_numpy(self.dones[index]))
+                torch.from_numpy(self.next_blocked[index]), torch.from_numpy(self.dones[index]),
+                torch.from_numpy(self.discounts[index]))
 
     def state(self) -> dict:
         return {name: getattr(self, name) for name in (
             'planes', 'next_planes', 'features', 'next_features', 'next_blocked', 'actions',
-            'rewards', 'dones')} | {'meta': np.array([self.size, self.cursor, self.count])}
+            'rewards', 'dones', 'discounts')} | {
+                'meta': np.array([self.size, self.cursor, self.count])}
 
     def load(self, state) -> None:
         for name in ('planes', 'next_planes', 'features', 'next_features', 'next_blocked',
-                     'actions', 'rewards', 'dones'):
+                     'actions', 'rewards', 'dones', 'discounts'):
             setattr(self, name, state[name])
         self.size, self.cursor, self.count = (int(v) for v in state['meta'])
+
+
+class NStepReturns:
+    """Turn each game's one-step transitions into n-step ones (Sutton & Barto, ch. 7).
+
+    `push` takes one batched step and returns the transitions that are complete: n steps old, or
+    cut short by the end of their episode, as the arrays ReplayMemory.add takes.
+    """
+
+    def __init__(self, games: int, n: int, gamma: float) -> None:
+        self.n, self.gamma = n, gamma
+        self.pending = [[] for _ in range(games)]
+
+    def push(self, planes, features, actions, rewards, next_planes, next_features,
+             next_blocked, dones):
+        out = []
+        for game in range(len(actions)):
+            pending = self.pending[game]
+            pending.append((planes[game], features[game], actions[game], rewards[game]))
+            finished = bool(dones[game])
+            while pending and (len(pending) == self.n or finished):
+                total = sum(self.gamma ** i * step[3] for i, step in enumerate(pending))
+                first = pending.pop(0)
+                out.append((first[0], first[1], first[2], total, next_planes[game],
+                            next_features[game], next_blocked[game], float(finished),
+                            self.gamma ** (len(pending) + 1)))
+        if not out:
+            return None
+        columns = list(zip(*out))
+        return tuple(np.stack(column) for column in columns[:2]) + (
+            np.array(columns[2], dtype=np.int64), np.array(columns[3], dtype=np.float32),
+            np.stack(columns[4]), np.stack(columns[5]), np.stack(columns[6]),
+            np.array(columns[7], dtype=np.float32), np.array(columns[8], dtype=np.float32))
+
+
+def demonstrations(config: TrainConfig, observation, spec: ObservationSpec) -> ReplayMemory:
+    """Play `config.demonstrator` on fresh thesis games until `demo_transitions` moves are stored.
+
+    Seeded from `config.seed` alone, so a resumed run regenerates the same memory.
+    """
+    from ccpp_planner.baselines import make_policy
+    from ccpp_planner.teachers import RolloutTeacher
+    memory = ReplayMemory(config.demo_transitions, spec)
+    rng = np.random.default_rng([config.seed, 7])
+    size, count = config.map_size, config.num_games
+    games = CoverageGames(count, size, size, config.radius)
+    privileged = config.demonstrator == 'rollout'
+    policies = [None if privileged else make_policy(config.demonstrator, seed=g)
+                for g in range(count)]
+    returns = NStepReturns(count, config.n_step, config.gamma)
+
+    def start(game: int) -> None:
+        obstacles = thesis_map(rng, size)
+        games.reset_game(game, obstacles, random_free_start(obstacles, rng),
+                         int(rng.integers(config.budget_low, config.budget_high + 1)))
+        if privileged:
+            policies[game] = RolloutTeacher(obstacles)
+        policies[game].reset(games.known[game], tuple(games.robot[game]),
+                             int(games.budget_left[game]))
+
+    for game in range(count):
+        start(game)
+    observation.reset(range(count))
+    planes, features = observation.build(games.known, games.robot, games.budget_left)
+    with tqdm(total=config.demo_transitions, unit='move', desc='demonstrations') as bar:
+        while memory.count < config.demo_transitions:
+            actions = np.array([
+                policies[g].act(games.known[g], (int(games.robot[g, 0]), int(games.robot[g, 1])),
+                                int(games.budget_left[g])) for g in range(count)])
+            rewards, dones, _, _ = games.step(actions)
+            next_planes, next_features = observation.build(games.known, games.robot,
+                                                           games.budget_left)
+            next_blocked = np.array([blocked_moves(games.known[g], games.robot[g])
+                                     for g in range(count)])
+            ready = returns.push(planes, features, actions, rewards, next_planes, next_features,
+                                 next_blocked, dones)
+            if ready is not None:
+                memory.add(*(column[:config.demo_transitions - memory.count] for column in ready))
+            bar.update(count)
+            finished = np.flatnonzero(dones)
+            for game in finished:
+                start(int(game))
+            if len(finished):
+                observation.reset(finished)
+                planes, features = observation.build(games.known, games.robot,
+                                                     games.budget_left)
+            else:
+                planes, features = next_planes, next_features
+    return memory
 
 
 def evaluate(network: nn.Module, spec: ObservationSpec, config: TrainConfig) -> float:
@@ -191,6 +310,51 @@ def plot_learning_curve(csv_path: Path, png_path: Path) -> None:
     plt.close(figure)
 
 
+def update(network: nn.Module, target: nn.Module, optimizer, config: TrainConfig,
+           batch, demo_rows: int) -> float:
+    """One Double DQN gradient step; the first `demo_rows` rows also get the margin loss."""
+    (b_planes, b_features, b_actions, b_rewards, b_next_planes, b_next_features,
+     b_next_blocked, b_dones, b_discounts) = batch
+    with torch.no_grad():
+        online_next = network(b_next_planes, b_next_features)
+        if config.mask_known_obstacles:
+            online_next = online_next.masked_fill(b_next_blocked, -1e9)
+        best_next = online_next.argmax(dim=1, keepdim=True)  # Double DQN
+        next_value = target(b_next_planes, b_next_features).gather(1, best_next)
+        td_target = b_rewards + b_discounts * next_value.squeeze(1) * (1 - b_dones)
+    q = network(b_planes, b_features)
+    value = q.gather(1, b_actions[:, None]).squeeze(1)
+    loss = nn.functional.smooth_l1_loss(value, td_target)  # Huber
+    if demo_rows:
+        demo_q = q[:demo_rows]
+        margins = torch.full_like(demo_q, config.margin)
+        margins.scatter_(1, b_actions[:demo_rows, None], 0.0)
+        margin_loss = ((demo_q + margins).max(dim=1).values - value[:demo_rows]).mean()
+        loss = loss + config.margin_weight * margin_loss
+    optimizer.zero_grad()
+    loss.backward()
+    nn.utils.clip_grad_norm_(network.parameters(), 10.0)
+    optimizer.step()
+    with torch.no_grad():
+        for p_target, p_online in zip(target.parameters(), network.parameters()):
+            p_target.mul_(1 - config.tau).add_(config.tau * p_online)
+    return float(loss.item())
+
+
+def mixed_batch(memory: ReplayMemory, demos: Optional[ReplayMemory], config: TrainConfig,
+                rng: np.random.Generator):
+    """Return (minibatch, demonstration rows first): agent and demonstration transitions."""
+    if demos is None:
+        return memory.sample(config.batch_size, rng), 0
+    demo_rows = config.batch_size if memory.count < config.batch_size else int(
+        round(config.demo_fraction * config.batch_size))
+    demo = demos.sample(demo_rows, rng)
+    if demo_rows == config.batch_size:
+        return demo, demo_rows
+    agent = memory.sample(config.batch_size - demo_rows, rng)
+    return tuple(torch.cat([a, b]) for a, b in zip(demo, agent)), demo_rows
+
+
 def train(config: TrainConfig, resume: bool = False, runs: Path = Path('runs')) -> Path:
     """Train, checkpoint, evaluate and export; return the exported policy path."""
     run_dir = runs / config.run_name
@@ -227,8 +391,23 @@ def train(config: TrainConfig, resume: bool = False, runs: Path = Path('runs')) 
     if new_csv:
         log.writerow(['step', 'episode', 'reward', 'coverage', 'epsilon'])
 
+    demos = None
+    if config.demonstrator and config.demo_transitions > 0:
+        demos = demonstrations(config, observation, spec)
+        if not resume or step == 0:
+            for _ in tqdm(range(config.pretrain_updates), unit='update', desc='pre-training'):
+                batch = demos.sample(config.batch_size, rng)
+                update(network, target, optimizer, config, batch, config.batch_size)
+            if config.pretrain_updates:
+                coverage = evaluate(network, spec, config)
+                tqdm.write(f'pre-trained on {demos.count} demonstrated moves: held-out '
+                           f'coverage {100 * coverage:.1f} %')
+                best = coverage  # the pre-trained network is the first candidate for export
+                torch.save(network.state_dict(), run_dir / 'best_network.pt')
+
     games = CoverageGames(config.num_games, size, size, config.radius)
     episode_reward = np.zeros(config.num_games)
+    returns = NStepReturns(config.num_games, config.n_step, config.gamma)
 
     def start_game(game: int) -> None:
         obstacles = thesis_map(rng, size)
@@ -263,8 +442,10 @@ def train(config: TrainConfig, resume: bool = False, runs: Path = Path('runs')) 
                                                        games.budget_left)
         next_blocked = np.array([blocked_moves(games.known[g], games.robot[g])
                                  for g in range(config.num_games)])
-        memory.add(planes, features, actions, rewards, next_planes, next_features, next_blocked,
-                   dones.astype(np.float32))
+        ready = returns.push(planes, features, actions, rewards, next_planes, next_features,
+                             next_blocked, dones)
+        if ready is not None:
+            memory.add(*ready)
         episode_reward += rewards
         finished = np.flatnonzero(dones)
         for game in finished:
@@ -291,26 +472,10 @@ def train(config: TrainConfig, resume: bool = False, runs: Path = Path('runs')) 
 
         if step >= config.learning_starts:
             for _ in range(config.updates_per_batch_step):
-                (b_planes, b_features, b_actions, b_rewards, b_next_planes, b_next_features,
-                 b_next_blocked, b_dones) = memory.sample(config.batch_size, rng)
-                with torch.no_grad():
-                    online_next = network(b_next_planes, b_next_features)
-                    if config.mask_known_obstacles:
-                        online_next = online_next.masked_fill(b_next_blocked, -1e9)
-                    best_next = online_next.argmax(dim=1, keepdim=True)  # Double DQN
-                    next_value = target(b_next_planes, b_next_features).gather(1, best_next)
-                    td_target = b_rewards + config.gamma * next_value.squeeze(1) * (1 - b_dones)
-                value = network(b_planes, b_features).gather(1, b_actions[:, None]).squeeze(1)
-                loss = nn.functional.smooth_l1_loss(value, td_target)  # Huber
-                optimizer.zero_grad()
-                loss.backward()
-                nn.utils.clip_grad_norm_(network.parameters(), 10.0)
-                optimizer.step()
-                with torch.no_grad():
-                    for p_target, p_online in zip(target.parameters(), network.parameters()):
-                        p_target.mul_(1 - config.tau).add_(config.tau * p_online)
+                batch, demo_rows = mixed_batch(memory, demos, config, rng)
+                loss = update(network, target, optimizer, config, batch, demo_rows)
             if step % 1024 < config.num_games:
-                writer.add_scalar('train/loss', loss.item(), step)
+                writer.add_scalar('train/loss', loss, step)
 
         if step % config.eval_every < config.num_games:
             coverage = evaluate(network, spec, config)

@@ -70,3 +70,18 @@ def has_frontier(known: np.ndarray) -> bool:
     near[:, 1:] |= open_cells[:, :-1]
     near[:, :-1] |= open_cells[:, 1:]
     return bool((unknown & near).any())
+
+
+def onward_degree(known: np.ndarray, cell: Cell, came_from: Cell) -> int:
+    """Return how many neighbours of `cell`, other than `came_from`, may still need a visit.
+
+    Counted: cells inside the map that are known free (unvisited) or unknown.
+    """
+    rows, cols = known.shape
+    degree = 0
+    for d_row, d_col in ACTION_STEPS.tolist():
+        row, col = cell[0] + d_row, cell[1] + d_col
+        if (row, col) != came_from and 0 <= row < rows and 0 <= col < cols and (
+                known[row, col] == FREE or known[row, col] == UNKNOWN):
+            degree += 1
+    return degree

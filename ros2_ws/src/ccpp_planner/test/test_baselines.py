@@ -8,7 +8,7 @@ from ccpp_planner.evaluation import play, replay_path
 from ccpp_planner.maps import Episode, garden_episodes, thesis_episodes
 
 
-@pytest.mark.parametrize('name', ['spiral-bt', 'boustrophedon-bt', 'greedy'])
+@pytest.mark.parametrize('name', ['spiral-bt', 'boustrophedon-bt', 'greedy', 'warnsdorff-bt'])
 def test_backtracking_planners_cover_every_reachable_cell_given_enough_budget(name):
     policy = make_policy(name)
     for episode in thesis_episodes(30, seed=2) + garden_episodes(2, seed=4, size=24):
@@ -33,6 +33,17 @@ def test_every_classical_path_is_legal(name):
         derived = replay_path(episode, result.path)
         assert derived == {'moves': result.moves, 'covered': result.covered,
                            'revisits': result.revisits, 'bumps': result.bumps}
+
+
+def test_warnsdorff_visits_a_dead_end_cell_first_where_the_spiral_drives_on():
+    # The cell below the start, (1, 0), is a dead end (obstacles below and right of it).
+    obstacles = np.zeros((4, 4), dtype=bool)
+    obstacles[2, 0] = obstacles[1, 1] = True
+    episode = Episode('pocket', obstacles, (0, 0), 100)
+    warnsdorff = play(make_policy('warnsdorff-bt'), episode)
+    spiral = play(make_policy('spiral-bt'), episode)
+    assert warnsdorff.path[1] == (1, 0) and spiral.path[1] == (0, 1)
+    assert warnsdorff.complete and warnsdorff.revisits < spiral.revisits
 
 
 def test_unknown_policy_names_list_the_known_ones():

@@ -15,7 +15,8 @@ from ccpp_planner.maps import garden_episodes, thesis_episodes
 
 SMOKE = ['--total-steps', '320', '--learning-starts', '64', '--eval-every', '160',
          '--eval-maps', '4', '--checkpoint-every', '160', '--buffer-size', '1000',
-         '--batch-size', '32', '--num-games', '4']
+         '--batch-size', '32', '--num-games', '4', '--demo-transitions', '200',
+         '--pretrain-updates', '20', '--n-step', '1']
 
 
 @pytest.fixture(scope='module')
@@ -84,6 +85,39 @@ def test_resume_continues_the_step_counter_and_the_replay_memory(tmp_path, capsy
     assert second['step'] >= 640 > first['step']
     replay = np.load(tmp_path / 'r' / 'replay.npz')
     assert int(replay['meta'][2]) == 640
+
+
+def test_n_step_returns_sum_discounted_rewards_and_stop_at_the_episode_end():
+    from ccpp_planner.dqn_train import NStepReturns
+    returns = NStepReturns(games=1, n=3, gamma=0.5)
+    planes, features = np.zeros((1, 1, 1, 1)), np.zeros((1, 1))
+    blocked = np.zeros((1, 4), dtype=bool)
+    emitted = []
+    for t, (reward, done) in enumerate([(1.0, False), (2.0, False), (4.0, False), (8.0, True)]):
+        ready = returns.push(planes + t, features, np.array([t]), np.array([reward]),
+                             planes + t + 1, features, blocked, np.array([done]))
+        if ready is not None:
+            emitted += list(zip(ready[2], ready[3], ready[4][:, 0, 0, 0], ready[7], ready[8]))
+    # (first action, n-step reward, state it bootstraps from, done, discount)
+    assert emitted == [(0, 1 + 0.5 * 2 + 0.25 * 4, 3, 0.0, 0.125),
+                       (1, 2 + 0.5 * 4 + 0.25 * 8, 4, 1.0, 0.125),
+                       (2, 4 + 0.5 * 8, 4, 1.0, 0.25), (3, 8.0, 4, 1.0, 0.5)]
+
+
+def test_pre_training_on_demonstrations_makes_the_network_act_like_its_demonstrator(tmp_path):
+    from ccpp_planner.dqn_train import demonstrations, parse_config
+    args = ['--preset', 'ccpp', '--run-name', 'd', '--runs', str(tmp_path), '--total-steps', '16',
+            '--demo-transitions', '4000', '--pretrain-updates', '400', '--eval-maps', '4',
+            '--learning-starts', '10000']
+    assert train_main(args) == 0
+    config, _, _ = parse_config(args[:-8] + ['--seed', '99', '--demo-transitions', '1000'])
+    held_out = demonstrations(config, EgocentricObservation(), EgocentricObservation().spec)
+    module, _, _ = load_policy(tmp_path / 'd' / 'policy.pt')
+    with torch.no_grad():
+        q = module(torch.from_numpy(held_out.planes).float(),
+                   torch.from_numpy(held_out.features))
+    agreement = float((q.argmax(dim=1).numpy() == held_out.actions).mean())
+    assert agreement > 0.8, f'the network makes the demonstrated move in {agreement:.0%} of states'
 
 
 def test_loader_names_the_file_on_missing_corrupt_or_mismatched_policies(trained, tmp_path):
