@@ -357,6 +357,7 @@ def mixed_batch(memory: ReplayMemory, demos: Optional[ReplayMemory], config: Tra
 
 def train(config: TrainConfig, resume: bool = False, runs: Path = Path('runs')) -> Path:
     """Train, checkpoint, evaluate and export; return the exported policy path."""
+    began = time.time()  # training_seconds: demonstrations and pre-training included
     run_dir = runs / config.run_name
     run_dir.mkdir(parents=True, exist_ok=True)
     seed_everything(config.seed)
@@ -422,7 +423,6 @@ def train(config: TrainConfig, resume: bool = False, runs: Path = Path('runs')) 
     blocked = np.array([blocked_moves(games.known[g], games.robot[g])
                         for g in range(config.num_games)])
     recent_coverage = []
-    began = time.time()
     bar = tqdm(total=config.total_steps, initial=step, unit='step', desc=config.run_name)
     while step < config.total_steps:
         epsilon = max(config.epsilon_end, config.epsilon_start - (
