@@ -36,7 +36,8 @@ if [ "$want" != "$have" ]; then
     # 3. The ROS wheels' CMake files name the wheel build host's Python; point them at ours.
     py_include=$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')
     np_include=$("$venv/bin/python" -c 'import numpy; print(numpy.get_include())')
-    grep -rlE '/opt/python/cp311-cp311/(include|lib)' "$venv/share" --include='*.cmake' |
+    # grep finds nothing when an existing venv was fixed before: not an error.
+    { grep -rlE '/opt/python/cp311-cp311/(include|lib)' "$venv/share" --include='*.cmake' || true; } |
         xargs -r sed -i \
             -e "s#/opt/python/cp311-cp311/include/python3.11#$py_include#g" \
             -e "s#/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include#$np_include#g"
