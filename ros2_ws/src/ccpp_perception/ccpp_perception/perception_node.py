@@ -129,6 +129,11 @@ def main(args=None) -> None:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if rclpy.ok():
+            raise
+        # SIGINT during start-up (numba may be compiling) shut rclpy down under the constructor:
+        # its next rclpy call fails. That is a requested stop, not an error.
     finally:
         if node is not None:
             node.destroy_node()
