@@ -140,3 +140,23 @@ def test_loader_names_the_file_on_missing_corrupt_or_mismatched_policies(trained
     (tmp_path / 'mismatched.json').write_text(json.dumps(sidecar))
     with pytest.raises(PolicyFileError, match='v99'):
         load_policy(mismatched)
+
+
+def test_safety_layer_replans_when_the_robot_is_moved_off_its_escape_route():
+    # The planner node's own safety layer may override a move (an obstacle appeared on the
+    # route); the next decision must start from where the robot is, not from the stale route.
+    agent = make_policy('dqn+safety')
+    known = np.full((6, 6), 3, dtype=np.uint8)  # all visited ...
+    known[5, 5] = 1                            # ... but one far cell
+    agent.reset(known, (0, 0), 100)
+    for _ in range(agent.patience + 1):        # no new cell: the escape takes over
+        action = agent.act(known, (0, 0), 100)
+    assert agent.route, 'the escape planned a route'
+    assert agent.route[0] in ((0, 1), (1, 0))
+    moved_to = (2, 2)                          # somewhere off the route
+    action = agent.act(known, moved_to, 99)
+    assert 0 <= action < 4
+    assert agent.route == [] or abs(agent.route[0][0] - 2) + abs(agent.route[0][1] - 2) == 1
+    known[agent.route[-1] if agent.route else (5, 5)] = 2  # the target turns out an obstacle
+    action = agent.act(known, moved_to, 98)
+    assert 0 <= action < 4
