@@ -68,10 +68,11 @@ class CoverageMap:
         """Fuse a robot-centred occupancy grid (100 obstacle, 0 free, -1 unseen) in base_link.
 
         A coverage cell with obstacle evidence on at least `obstacle_fraction` of its observed
-        grid cells is an obstacle. A cell seen with no obstacle evidence becomes free if it was
-        unknown; it counts one free observation when at least `free_fraction` of its area was
-        seen, and `clear_after` of those in a row clear an obstacle. A thin strip seen at the
-        edge of an obstacle cell (a camera cannot see right in front of it) never clears it.
+        grid cells (counting at least `free_fraction` of its area as observed) is an obstacle.
+        A cell seen with no obstacle evidence becomes free if it was unknown; it counts one free
+        observation when at least `free_fraction` of its area was seen, and `clear_after` of
+        those in a row clear an obstacle. A thin strip seen at the edge of an obstacle cell (a
+        camera cannot see right in front of it) never clears it.
         """
         rows, cols = np.nonzero(grid >= 0)
         if len(rows) == 0:
@@ -91,9 +92,13 @@ class CoverageMap:
         observed = np.bincount(flat, minlength=size).reshape(self.rows, self.cols)
         hits = np.bincount(flat, blocked, minlength=size).reshape(self.rows, self.cols)
         seen = observed > 0
-        obstacle = seen & (hits > 0) & (hits >= self.obstacle_fraction * observed)
-        free = seen & (hits == 0)
         area = (self.cell_size / resolution) ** 2
+        # Evidence is weighed against at least half a cell: one stray point in a sliver seen at
+        # the edge of the view (depth noise smears an obstacle's face into the next cell) does
+        # not block a whole cell; two do.
+        weighed = np.maximum(observed, self.free_fraction * area)
+        obstacle = seen & (hits > 0) & (hits >= self.obstacle_fraction * weighed)
+        free = seen & (hits == 0)
         seen_free = free & (observed >= self.free_fraction * area)
         self.free_streak[obstacle | (free & ~seen_free)] = 0
         self.free_streak[seen_free] += 1

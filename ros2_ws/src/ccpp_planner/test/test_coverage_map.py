@@ -62,3 +62,17 @@ def test_visited_cells_stay_visited_and_the_area_bound_is_kept():
     assert cmap.states[1, 1] == VISITED
     assert (cmap.states[:, 3] == OBSTACLE).all()
     assert cmap.counts((1, 1))['covered_cells'] == 1
+
+
+def test_one_stray_obstacle_point_in_a_sliver_seen_at_the_edge_does_not_block_a_cell():
+    # Only the nearest 0.1 m strip of the cell ahead, (2, 3), is in view; depth noise put one
+    # obstacle grid cell into it. Two such grid cells do block it.
+    for stray, blocked in ((1, False), (2, True)):
+        cmap = CoverageMap(5, 5, 0.5, 0.0, 0.0)
+        grid = np.full((30, 30), -1, dtype=np.int8)
+        # Seen: y within 0.2 m of the robot, x from 0.0 to 0.35 m ahead; the cell ahead starts at
+        # x = 0.25 m, so only its first 0.1 m column of grid cells (4 of its 25) is in view.
+        grid[13:17, 15:18] = 0
+        grid[13:13 + stray, 17] = 100
+        cmap.fuse_grid(grid, 0.1, (-1.5, -1.5), Pose2D(1.25, 1.25, 0.0))
+        assert (cmap.states[2, 3] == OBSTACLE) == blocked, (stray, cmap.states)
