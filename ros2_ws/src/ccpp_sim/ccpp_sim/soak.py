@@ -74,7 +74,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             played[topic] = int(rest.split()[0])
     for process in nodes.values():
         process.send_signal(2)
-        process.wait(timeout=10)
+    slow = []
+    for name, process in nodes.items():
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:  # never leave a node behind
+            slow.append(name)
+            process.kill()
+            process.wait()
     executor.shutdown()
     monitor.destroy_node()
     rclpy.shutdown(context=context)
@@ -82,7 +89,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     result = {'passes': args.passes, 'seconds': time.monotonic() - began,
               'rss_mb_before': before, 'rss_mb_after': after,
               'clouds_played': clouds, 'grids_published': counts['grids'],
-              'odom_played': played.get('/odom', 0), 'odom_received': counts['odom']}
+              'odom_played': played.get('/odom', 0), 'odom_received': counts['odom'],
+              'killed_after_sigint_timeout': slow}
     print('| node | RSS before (MiB) | RSS after (MiB) |')
     print('|---|---|---|')
     for name in nodes:
@@ -90,6 +98,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     print(f'\nclouds played {clouds}, grids published {counts["grids"]} '
           f'({clouds - counts["grids"]} clouds without a grid); odometry played '
           f'{result["odom_played"]}, received {counts["odom"]}; {result["seconds"]:.0f} s')
+    if slow:
+        print(f'not stopped within 10 s of SIGINT, killed: {", ".join(slow)}')
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(result, indent=2))
