@@ -99,6 +99,17 @@ class PipelineConfig:
     seed: int = setting(0, 'Seed of the RANSAC sampler (repeatable grids).')
 
 
+def crop_box(config: 'PipelineConfig') -> Tuple[np.ndarray, np.ndarray]:
+    """Return (low, high) corners in base_link of the box the pipeline keeps points in.
+
+    The grid's footprint, from well below the ground search band to above the robot.
+    """
+    half = config.grid_size / 2.0
+    below = config.ground_search_height + 0.5
+    above = max(config.obstacle_max_height, config.ground_search_height) + 0.5
+    return np.array([-half, -half, -below]), np.array([half, half, above])
+
+
 @dataclass
 class GridResult:
     """The grid (row = y index from -size/2, col = x index, as OccupancyGrid data), and more."""
@@ -119,12 +130,7 @@ class ObstacleGridPipeline:
         self.rotation = c.mount.rotation()
         self.translation = c.mount.translation()
         self.cells = int(round(c.grid_size / c.grid_resolution))
-        half = c.grid_size / 2.0
-        below = c.ground_search_height + 0.5
-        above = max(c.obstacle_max_height, c.ground_search_height) + 0.5
-        # The crop box: the grid's footprint, from well below the ground band to above the robot.
-        self.low = np.array([-half, -half, -below])
-        self.high = np.array([half, half, above])
+        self.low, self.high = crop_box(c)
         # Scratch for the voxel grid, reused every frame: the lattice may start up to half a
         # voxel below the box, so it has two voxels to spare per axis.
         self.max_dims = (np.ceil((self.high - self.low) / c.voxel_size) + 2).astype(np.int64)

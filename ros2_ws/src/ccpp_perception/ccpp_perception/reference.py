@@ -10,13 +10,12 @@ cloud, so voxels beyond the grid (up to max_range) would change which voxels ins
 
 import numpy as np
 
-from ccpp_perception.pipeline import GROUND, OBSTACLE, PipelineConfig, UNSEEN
+from ccpp_perception.pipeline import crop_box, GROUND, OBSTACLE, PipelineConfig, UNSEEN
 
 
 def reference_grid(points: np.ndarray, config: PipelineConfig, crop: bool = True) -> np.ndarray:
     """Return the occupancy grid of the open3d reference pipeline for camera-frame points."""
     import open3d as o3d
-    from ccpp_perception.pipeline import ObstacleGridPipeline
     c = config
     xyz = points.reshape(-1, 3).astype(np.float64)
     xyz = xyz[np.isfinite(xyz).all(axis=1)]
@@ -25,8 +24,7 @@ def reference_grid(points: np.ndarray, config: PipelineConfig, crop: bool = True
     base = xyz @ c.mount.rotation().T + c.mount.translation()
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(base))
     if crop:
-        box = ObstacleGridPipeline(c)
-        cloud = cloud.crop(o3d.geometry.AxisAlignedBoundingBox(box.low, box.high))
+        cloud = cloud.crop(o3d.geometry.AxisAlignedBoundingBox(*crop_box(c)))
     cloud = cloud.voxel_down_sample(c.voxel_size)
     cloud, _ = cloud.remove_statistical_outlier(nb_neighbors=c.outlier_neighbours,
                                                 std_ratio=c.outlier_std_ratio)

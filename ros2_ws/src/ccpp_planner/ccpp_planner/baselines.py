@@ -11,7 +11,7 @@ import numpy as np
 
 from ccpp_planner.coverage_game import ACTION_STEPS, DOWN, FREE, LEFT, RIGHT, UP
 from ccpp_planner.planning import (action_towards, Cell, is_open, onward_degree,
-                                   path_to_nearest_unvisited)
+                                   path_to_nearest_unvisited, route_still_valid)
 
 
 class Policy:
@@ -105,8 +105,7 @@ class BacktrackingPlanner(Policy):
     def act(self, known, robot, budget_left):
         if self.route and (self.route[0] == robot):
             self.route.pop(0)
-        if self.route and is_unvisited_free(known, self.route[-1]) and all(
-                is_open(known, c) for c in self.route):
+        if self.route and route_still_valid(known, robot, self.route):
             action = action_towards(robot, self.route[0])
         else:
             self.route = []

@@ -14,9 +14,10 @@ import numpy as np
 import torch
 
 from ccpp_planner.baselines import Policy, register_policy
-from ccpp_planner.coverage_game import FREE, VISITED
+from ccpp_planner.coverage_game import VISITED
 from ccpp_planner.dqn_model import blocked_moves, load_policy, make_observation
-from ccpp_planner.planning import action_towards, Cell, is_open, path_to_nearest_unvisited
+from ccpp_planner.planning import (action_towards, Cell, path_to_nearest_unvisited,
+                                   route_still_valid)
 
 MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt'}
 
@@ -62,13 +63,6 @@ class DqnPolicy(Policy):
             q = self.network(torch.from_numpy(planes).float(), torch.from_numpy(features))
         return q[0].numpy()
 
-    def route_still_valid(self, known: np.ndarray, robot: Cell) -> bool:
-        """Return whether the escape route starts next to `robot`, is open and ends unvisited."""
-        first = self.route[0]
-        return (abs(first[0] - robot[0]) + abs(first[1] - robot[1]) == 1
-                and all(is_open(known, cell) for cell in self.route)
-                and known[self.route[-1]] == FREE)
-
     def act(self, known, robot, budget_left):
         q = self.q_values(known, robot, budget_left)
         if not self.safety:
@@ -79,7 +73,7 @@ class DqnPolicy(Policy):
         self._visited = visited
         if self.route and self.route[0] == robot:
             self.route.pop(0)
-        if self.route and not self.route_still_valid(known, robot):
+        if self.route and not route_still_valid(known, robot, self.route):
             # The robot left the route (the planner's own safety layer overrode a move) or the
             # map changed under it (an obstacle appeared, the target was visited): replan.
             self.route = []

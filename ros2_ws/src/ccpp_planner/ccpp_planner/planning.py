@@ -26,6 +26,17 @@ def is_open(known: np.ndarray, cell: Cell) -> bool:
             and known[row, col] in (FREE, VISITED))
 
 
+def route_still_valid(known: np.ndarray, robot: Cell, route: Sequence[Cell]) -> bool:
+    """Return whether `route` starts next to `robot`, is open and still ends on an unvisited cell.
+
+    A planner following a route replans when not: the robot was moved off it (a safety layer
+    overrode a move) or the map changed under it (an obstacle appeared, the target was visited).
+    """
+    first = route[0]
+    return (abs(first[0] - robot[0]) + abs(first[1] - robot[1]) == 1
+            and all(is_open(known, cell) for cell in route) and known[route[-1]] == FREE)
+
+
 def path_to_nearest_unvisited(known: np.ndarray, robot: Cell,
                               first_actions: Sequence[int] = range(4)) -> Optional[List[Cell]]:
     """Return the shortest path over known free cells to the nearest unvisited known free cell.

@@ -49,3 +49,16 @@ def test_warnsdorff_visits_a_dead_end_cell_first_where_the_spiral_drives_on():
 def test_unknown_policy_names_list_the_known_ones():
     with pytest.raises(KeyError, match='greedy'):
         make_policy('astar')
+
+
+@pytest.mark.parametrize('name', ['spiral-bt', 'boustrophedon-bt', 'warnsdorff-bt'])
+def test_a_backtracking_planner_moved_off_its_route_replans_from_where_it_is(name):
+    policy = make_policy(name)
+    known = np.full((6, 6), 3, dtype=np.uint8)  # all visited but one far cell
+    known[5, 5] = 1
+    policy.reset(known, (0, 0), 100)
+    policy.act(known, (0, 0), 100)
+    assert policy.route, 'stuck, it planned a route to the far cell'
+    action = policy.act(known, (2, 2), 99)  # a safety layer moved the robot elsewhere
+    assert 0 <= action < 4
+    assert abs(policy.route[0][0] - 2) + abs(policy.route[0][1] - 2) == 1
