@@ -8,13 +8,14 @@ Stages, each timed:
 2. ``voxel_grid``: one centroid per occupied voxel, the voxel lattice anchored half a voxel below
    the cropped cloud's smallest corner as open3d's voxel_down_sample anchors it;
 3. ``outlier_removal``: PCL's StatisticalOutlierRemoval rule on the centroids, with exact k nearest
-   neighbours searched on the voxel lattice;
+   neighbours searched on the voxel lattice (larger buckets for the isolated ones);
 4. ``ground``: RANSAC plane fit with a tilt limit, falling back to the mounting's ground plane;
 5. ``projection``: classification into ground and obstacles by height, projected onto the grid.
 
-Stages 1 to 3 are loops compiled with numba (ccpp_perception.voxels): as numpy expressions over
-the 0.9 M points of an HD720 cloud the first two took about 30 ms of the frame. open3d's own calls
-on the same frame cost about 160 ms on one core (see the README's perception benchmark).
+Stages 1 to 3 and RANSAC's scoring are loops compiled with numba (ccpp_perception.voxels): as
+numpy expressions over the 0.9 M points of an HD720 cloud the first two took about 30 ms of the
+frame. open3d's own calls on the same frame cost about 130 ms on one core (see the README's
+perception benchmark).
 """
 
 from dataclasses import dataclass, field
@@ -23,9 +24,9 @@ import time
 from typing import Dict, Optional, Tuple
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-from ccpp_perception.voxels import (crop_packed_points, crop_points, mean_neighbour_distance,
+from ccpp_perception.voxels import (count_inliers, crop_packed_points, crop_points,
+                                    lattice_mean_neighbour_distance, mean_neighbour_distance,
                                     release, voxel_centroids)
 
 OBSTACLE, GROUND, UNSEEN = 100, 0, -1
@@ -160,6 +161,10 @@ class ObstacleGridPipeline:
         camera.setflags(write=False)  # as the received bytes are
         self.process(camera[..., :3])
         self.process(camera.reshape(-1, 4)[:, :3])
+        # Loops a small flat cloud does not reach: RANSAC scoring, the isolated-point search.
+        points = ground.reshape(-1, 3)
+        count_inliers(points, np.array([[0.0, 0.0, 1.0]]), np.zeros(1), 0.01)
+        mean_neighbour_distance(points, np.flatnonzero(points[:, 0] > 0), 8, 1.0, -1)
         self.rng.bit_generator.state = state
 
     def process(self, points: np.ndarray) -> GridResult:
@@ -258,22 +263,24 @@ class ObstacleGridPipeline:
         """Return each centroid's mean distance to its k nearest others; None for k or fewer.
 
         Exact: searched on the voxel lattice that voxelize left marked (and that this clears),
-        with a k-d tree for the few isolated centroids the lattice search gives up on.
+        within two rings; the few isolated centroids beyond are searched in larger buckets.
         """
         k = self.config.outlier_neighbours
         used, self._used = self._used, 0
         try:
             if len(centroids) <= k:
                 return None
-            mean_distance = mean_neighbour_distance(centroids, self._cells[:used], self._slots,
-                                                    self._dims, self._anchor,
-                                                    self.config.voxel_size, k)
+            mean_distance = lattice_mean_neighbour_distance(
+                centroids, self._cells[:used], self._slots, self._dims, self._anchor,
+                self.config.voxel_size, k, 2)
         finally:
             release(self._slots, self._cells, used)
         isolated = np.flatnonzero(np.isnan(mean_distance))
         if len(isolated):
-            distances, _ = cKDTree(centroids).query(centroids[isolated], k=k + 1, workers=1)
-            mean_distance[isolated] = distances[:, 1:].mean(axis=1)
+            # Buckets of eight voxels, no ring limit: a k-d tree took about 2 ms to build over
+            # an HD720 frame's 7 000 centroids; the buckets answer these few in under 1 ms.
+            mean_distance[isolated] = mean_neighbour_distance(
+                centroids, isolated, k, 8 * self.config.voxel_size, -1)
         return mean_distance
 
     def fit_ground(self, centres: np.ndarray) -> Tuple[np.ndarray, str]:
@@ -300,16 +307,18 @@ class ObstacleGridPipeline:
             return mounting, 'mounting'
         normals, triples = normals[valid], triples[valid]
         offsets = -np.einsum('ij,ij->i', normals, triples[:, 0])
-        distances = np.abs(sample @ normals.T + offsets)
-        inliers = (distances <= c.ground_threshold).sum(axis=0)
+        inliers = count_inliers(sample, normals, offsets, c.ground_threshold)
         best = int(np.argmax(inliers))
         plane = np.append(normals[best], offsets[best])
         members = candidates[np.abs(candidates @ plane[:3] + plane[3]) <= c.ground_threshold]
         if len(members) < c.ground_min_voxels:
             return mounting, 'mounting'
         centre = members.mean(axis=0)
-        _, _, vt = np.linalg.svd(members - centre, full_matrices=False)
-        normal = vt[2] * np.sign(vt[2, 2])
+        # Least-squares normal: the scatter matrix's eigenvector of the smallest eigenvalue (the
+        # last right singular vector of members - centre; eigh of 3 x 3 is cheaper than an SVD).
+        offsets = members - centre
+        _, vectors = np.linalg.eigh(offsets.T @ offsets)
+        normal = vectors[:, 0] * np.sign(vectors[2, 0])
         if normal[2] < math.cos(c.ground_max_tilt):
             return mounting, 'mounting'
         return np.append(normal, -normal @ centre), 'ransac'

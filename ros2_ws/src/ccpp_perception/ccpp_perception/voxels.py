@@ -5,8 +5,9 @@ transform and the voxel binning were three passes of about 12 ms each (every exp
 0.9 M-element temporary); compiled, each pass is one loop over the points that writes nothing
 but its result. open3d's voxel_down_sample does the same binning but needs a float64 copy of the
 cloud first. The k nearest neighbours of the voxel centroids are searched on the voxel lattice
-itself, ring by ring, which is exact and several times faster than building and querying a
-k-d tree (scipy's cKDTree took about 12 ms for 7 000 centroids on this machine).
+itself, ring by ring, and the few isolated ones in larger buckets: exact, and several times faster
+than building and querying a k-d tree (scipy's cKDTree took about 2 ms just to build over the
+7 000 centroids of an HD720 frame on this machine).
 
 The functions are cached on disk (``cache=True``): a process compiles them once (about two
 seconds), later processes load them.
@@ -166,6 +167,24 @@ def release(slots, cells, used):
 
 
 @njit(cache=True, nogil=True)
+def count_inliers(points, normals, offsets, threshold):
+    """Return, per plane (unit `normals` (P, 3), `offsets` (P,)), the `points` within `threshold`.
+
+    One pass per plane that writes nothing; as numpy, the (points x planes) distance matrix and
+    its comparison took three passes and about 0.4 ms for RANSAC's 64 planes on 2 000 points.
+    """
+    counts = np.zeros(normals.shape[0], dtype=np.int64)
+    for plane in range(normals.shape[0]):
+        a, b, c, d = normals[plane, 0], normals[plane, 1], normals[plane, 2], offsets[plane]
+        inside = 0
+        for index in range(points.shape[0]):
+            distance = a * points[index, 0] + b * points[index, 1] + c * points[index, 2] + d
+            inside += abs(distance) <= threshold
+        counts[plane] = inside
+    return counts
+
+
+@njit(cache=True, nogil=True)
 def _insert(best, found, k, distance):
     """Insert `distance` into the ascending `best[:found]` kept to k entries; return the count."""
     if found < k:
@@ -183,17 +202,31 @@ def _insert(best, found, k, distance):
 
 
 @njit(cache=True, nogil=True)
-def mean_neighbour_distance(centroids, cells, slots, dims, anchor, voxel_size, k, max_ring=3):
+def _gap(step, offset, cell_size):
+    """Return the least distance along one axis to a cell `step` cells away.
+
+    `offset` is the point's position inside its own cell along that axis.
+    """
+    if step > 0:
+        return (step - 1) * cell_size + (cell_size - offset)
+    if step < 0:
+        return (-step - 1) * cell_size + offset
+    return 0.0
+
+
+@njit(cache=True, nogil=True)
+def lattice_mean_neighbour_distance(centroids, cells, slots, dims, anchor, voxel_size, k,
+                                    max_ring=3):
     """Return each centroid's mean distance to its k nearest other centroids (exact).
 
     One centroid per voxel (`anchor` is the lattice's corner), so after the voxels up to r lattice
     steps away (Chebyshev) are searched, every other centroid lies outside that cube of voxels:
     farther than r voxel edges plus the centroid's distance to the nearest face of its own voxel.
     The search grows ring by ring and stops once the k-th nearest distance found is within that.
-    A centroid still short of that after `max_ring` rings (an isolated outlier, some 5 % of them)
-    gets NaN: comparing it with every centroid here took half the time of the whole search, a
-    k-d tree over all centroids answers these few faster. Clouds with k or fewer centroids are the
-    caller's case (PCL keeps them whole).
+    Once k are found, a plane, row or voxel that cannot hold a nearer one is skipped. A centroid
+    still short of that after `max_ring` rings (an isolated outlier, some 5 % of them) gets NaN,
+    for mean_neighbour_distance to answer with larger cells. Clouds with k or fewer centroids
+    are the caller's case (PCL keeps them whole).
     """
     count = centroids.shape[0]
     nx, ny, nz = dims[0], dims[1], dims[2]
@@ -216,16 +249,25 @@ def mean_neighbour_distance(centroids, cells, slots, dims, anchor, voxel_size, k
                 z = iz + dz
                 if z < 0 or z >= nz:
                     continue
+                gz = _gap(dz, oz, voxel_size)
+                gz2 = gz * gz
+                if found == k and gz2 >= best[k - 1]:
+                    continue
                 for dy in range(-ring, ring + 1):
                     y = iy + dy
                     if y < 0 or y >= ny:
+                        continue
+                    gy = _gap(dy, oy, voxel_size)
+                    gyz2 = gz2 + gy * gy
+                    if found == k and gyz2 >= best[k - 1]:
                         continue
                     on_shell = abs(dz) == ring or abs(dy) == ring
                     step = 1 if on_shell else 2 * ring
                     dx = -ring
                     while dx <= ring:
                         x = ix + dx
-                        if 0 <= x < nx:
+                        gx = _gap(dx, ox, voxel_size)
+                        if 0 <= x < nx and (found < k or gyz2 + gx * gx < best[k - 1]):
                             other = slots[(z * ny + y) * nx + x]
                             if other >= 0 and other != index:
                                 ex = centroids[other, 0] - px
@@ -243,4 +285,108 @@ def mean_neighbour_distance(centroids, cells, slots, dims, anchor, voxel_size, k
         for neighbour in range(found):
             total += np.sqrt(best[neighbour])
         result[index] = total / max(found, 1)
+    return result
+
+
+@njit(cache=True, nogil=True)
+def mean_neighbour_distance(points, queries, k, cell_size, max_ring):
+    """Return the mean distance of each `queries` point to its k nearest other points (exact).
+
+    The points are bucketed into cubic cells of `cell_size` (a counting sort: each cell's points
+    lie together in memory), and each query searches the cells ring by ring (Chebyshev distance
+    in cells), skipping every cell, row or plane of cells that cannot hold a point nearer than
+    the k-th found so far. After ring r every point not yet seen lies farther than r cells plus
+    the query's distance to the nearest face of its own cell, so the search stops once the k-th
+    nearest distance found is within that, or once the rings cover every cell. A query still
+    short of that after `max_ring` rings (negative: no limit) gets NaN, for the caller to search
+    again with larger cells. Queries in clouds of k or fewer points get NaN too.
+
+    A k-d tree (scipy's cKDTree) took about 2 ms to build over the 7 000 voxel centroids of an
+    HD720 frame before it answered a single query; the buckets take some 0.05 ms.
+    """
+    count = points.shape[0]
+    result = np.full(queries.shape[0], np.nan)
+    if count <= k:
+        return result
+    low = np.empty(3)
+    dims = np.empty(3, dtype=np.int64)
+    for axis in range(3):
+        low[axis] = points[:, axis].min()
+        dims[axis] = int((points[:, axis].max() - low[axis]) / cell_size) + 1
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    cell_of = np.empty(count, dtype=np.int64)
+    starts = np.zeros(nx * ny * nz + 1, dtype=np.int64)
+    for index in range(count):
+        ix = min(int((points[index, 0] - low[0]) / cell_size), nx - 1)
+        iy = min(int((points[index, 1] - low[1]) / cell_size), ny - 1)
+        iz = min(int((points[index, 2] - low[2]) / cell_size), nz - 1)
+        cell_of[index] = (iz * ny + iy) * nx + ix
+        starts[cell_of[index] + 1] += 1
+    for cell in range(nx * ny * nz):
+        starts[cell + 1] += starts[cell]
+    fill = starts[:-1].copy()
+    sorted_points = np.empty((count, 3))
+    original = np.empty(count, dtype=np.int64)
+    for index in range(count):
+        slot = fill[cell_of[index]]
+        fill[cell_of[index]] += 1
+        sorted_points[slot] = points[index]
+        original[slot] = index
+    best = np.empty(k)  # squared distances, ascending: no square root for a rejected candidate
+    for query_number in range(queries.shape[0]):
+        query = queries[query_number]
+        px, py, pz = points[query, 0], points[query, 1], points[query, 2]
+        flat = cell_of[query]
+        ix, iy, iz = flat % nx, (flat // nx) % ny, flat // (nx * ny)
+        ox = px - (low[0] + ix * cell_size)
+        oy = py - (low[1] + iy * cell_size)
+        oz = pz - (low[2] + iz * cell_size)
+        slack = max(0.0, min(ox, cell_size - ox, oy, cell_size - oy, oz, cell_size - oz))
+        found = 0
+        ring = 0
+        while True:
+            for dz in range(-ring, ring + 1):
+                z = iz + dz
+                if z < 0 or z >= nz:
+                    continue
+                gz = _gap(dz, oz, cell_size)
+                gz2 = gz * gz
+                if found == k and gz2 >= best[k - 1]:
+                    continue
+                for dy in range(-ring, ring + 1):
+                    y = iy + dy
+                    if y < 0 or y >= ny:
+                        continue
+                    gy = _gap(dy, oy, cell_size)
+                    gyz2 = gz2 + gy * gy
+                    if found == k and gyz2 >= best[k - 1]:
+                        continue
+                    on_shell = abs(dz) == ring or abs(dy) == ring
+                    step = 1 if on_shell or ring == 0 else 2 * ring
+                    dx = -ring
+                    while dx <= ring:
+                        x = ix + dx
+                        if 0 <= x < nx:
+                            gx = _gap(dx, ox, cell_size)
+                            if found < k or gyz2 + gx * gx < best[k - 1]:
+                                row = (z * ny + y) * nx + x
+                                for slot in range(starts[row], starts[row + 1]):
+                                    if original[slot] == query:
+                                        continue
+                                    ex = sorted_points[slot, 0] - px
+                                    ey = sorted_points[slot, 1] - py
+                                    ez = sorted_points[slot, 2] - pz
+                                    found = _insert(best, found, k, ex * ex + ey * ey + ez * ez)
+                        dx += step
+            covered = (iz - ring <= 0 and iz + ring >= nz - 1 and iy - ring <= 0
+                       and iy + ring >= ny - 1 and ix - ring <= 0 and ix + ring >= nx - 1)
+            if found == k and (covered or best[k - 1] <= (ring * cell_size + slack) ** 2):
+                total = 0.0
+                for neighbour in range(k):
+                    total += np.sqrt(best[neighbour])
+                result[query_number] = total / k
+                break
+            if covered or ring == max_ring:
+                break
+            ring += 1
     return result

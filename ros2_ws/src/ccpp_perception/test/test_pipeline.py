@@ -162,7 +162,7 @@ def test_grid_equals_the_open3d_reference_on_a_box_scene_with_outliers():
 
 
 def test_neighbour_search_looks_past_a_nearer_ring_when_the_centroid_sits_at_a_voxel_face():
-    from ccpp_perception.voxels import mean_neighbour_distance
+    from ccpp_perception.voxels import lattice_mean_neighbour_distance, mean_neighbour_distance
     # Unit voxels from the origin. p sits just inside the low x face of voxel (5, 5, 5); its
     # nearest neighbour q (1.2 away) lies two voxels down x, a farther one s (1.4) in the next
     # voxel up y. The first ring finds only s; the search must go on to find q.
@@ -172,5 +172,30 @@ def test_neighbour_search_looks_past_a_nearer_ring_when_the_centroid_sits_at_a_v
     cells = (voxels[:, 2] * dims[1] + voxels[:, 1]) * dims[0] + voxels[:, 0]
     slots = np.full(1000, -1, dtype=np.int32)
     slots[cells] = np.arange(3)
-    mean = mean_neighbour_distance(centroids, cells, slots, dims, np.zeros(3), 1.0, 1)
+    mean = lattice_mean_neighbour_distance(centroids, cells, slots, dims, np.zeros(3), 1.0, 1)
     np.testing.assert_allclose(mean, [1.2, 1.2, 1.4])
+    # The same in buckets from the smallest corner: with two far points the cells are unit
+    # cells from (0, 0, 0) again.
+    points = np.concatenate([centroids, [[0.0, 0.0, 0.0], [9.9, 9.9, 9.9]]])
+    mean = mean_neighbour_distance(points, np.arange(3), 1, 1.0, -1)
+    np.testing.assert_allclose(mean, [1.2, 1.2, 1.4])
+
+
+@pytest.mark.parametrize('max_ring', [2, 3, -1])
+def test_bucket_neighbour_search_is_exact_or_gives_up_with_nan(max_ring):
+    from scipy.spatial import cKDTree
+    from ccpp_perception.voxels import mean_neighbour_distance
+    rng = np.random.default_rng(11)
+    points = np.concatenate([rng.uniform(0.0, 1.0, size=(400, 3)),
+                             rng.uniform(-5.0, 5.0, size=(40, 3))])
+    queries = np.arange(0, len(points), 3)
+    mean = mean_neighbour_distance(points, queries, 8, 0.1, max_ring)
+    distances, _ = cKDTree(points).query(points[queries], k=9)
+    expected = distances[:, 1:].mean(axis=1)
+    answered = ~np.isnan(mean)
+    np.testing.assert_allclose(mean[answered], expected[answered], rtol=1e-12)
+    if max_ring < 0:
+        assert answered.all()
+    else:
+        assert answered.any() and not answered.all(), 'far outliers need more rings than allowed'
+    assert np.isnan(mean_neighbour_distance(points[:8], np.arange(8), 8, 0.1, -1)).all()
