@@ -277,8 +277,8 @@ class ObstacleGridPipeline:
             release(self._slots, self._cells, used)
         isolated = np.flatnonzero(np.isnan(mean_distance))
         if len(isolated):
-            # Buckets of eight voxels, no ring limit: a k-d tree took about 2 ms to build over
-            # an HD720 frame's 7 000 centroids; the buckets answer these few in under 1 ms.
+            # Buckets of eight voxels, no ring limit: a k-d tree took about 2 ms (1.3 ms to build)
+            # over an HD720 frame's 7 000 centroids; the buckets answer these few in under 1 ms.
             mean_distance[isolated] = mean_neighbour_distance(
                 centroids, isolated, k, 8 * self.config.voxel_size, -1)
         return mean_distance

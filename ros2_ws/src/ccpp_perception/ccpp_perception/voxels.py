@@ -6,7 +6,7 @@ transform and the voxel binning were three passes of about 12 ms each (every exp
 but its result. open3d's voxel_down_sample does the same binning but needs a float64 copy of the
 cloud first. The k nearest neighbours of the voxel centroids are searched on the voxel lattice
 itself, ring by ring, and the few isolated ones in larger buckets: exact, and several times faster
-than building and querying a k-d tree (scipy's cKDTree took about 2 ms just to build over the
+than building and querying a k-d tree (scipy's cKDTree took 1.3 ms just to build over the
 7 000 centroids of an HD720 frame on this machine).
 
 The functions are cached on disk (``cache=True``): a process compiles them once (about two
@@ -279,7 +279,7 @@ def lattice_mean_neighbour_distance(centroids, cells, slots, dims, anchor, voxel
                 exact = True
                 break
         if not exact:
-            result[index] = np.nan  # the caller finds these neighbours with a k-d tree
+            result[index] = np.nan  # the caller searches these again in larger buckets
             continue
         total = 0.0
         for neighbour in range(found):
@@ -301,7 +301,7 @@ def mean_neighbour_distance(points, queries, k, cell_size, max_ring):
     short of that after `max_ring` rings (negative: no limit) gets NaN, for the caller to search
     again with larger cells. Queries in clouds of k or fewer points get NaN too.
 
-    A k-d tree (scipy's cKDTree) took about 2 ms to build over the 7 000 voxel centroids of an
+    A k-d tree (scipy's cKDTree) took 1.3 ms to build over the 7 000 voxel centroids of an
     HD720 frame before it answered a single query; the buckets take some 0.05 ms.
     """
     count = points.shape[0]
@@ -309,11 +309,17 @@ def mean_neighbour_distance(points, queries, k, cell_size, max_ring):
     if count <= k:
         return result
     low = np.empty(3)
-    dims = np.empty(3, dtype=np.int64)
+    extent = np.empty(3)
     for axis in range(3):
         low[axis] = points[:, axis].min()
-        dims[axis] = int((points[:, axis].max() - low[axis]) / cell_size) + 1
-    nx, ny, nz = dims[0], dims[1], dims[2]
+        extent[axis] = points[:, axis].max() - low[axis]
+    # Larger cells where the cloud is too spread out for the buckets to fit in memory (the
+    # result does not depend on the cell size).
+    while ((extent[0] / cell_size + 1) * (extent[1] / cell_size + 1)
+           * (extent[2] / cell_size + 1)) > max(8 * count, 1 << 20):
+        cell_size *= 2.0
+    nx, ny, nz = (int(extent[0] / cell_size) + 1, int(extent[1] / cell_size) + 1,
+                  int(extent[2] / cell_size) + 1)
     cell_of = np.empty(count, dtype=np.int64)
     starts = np.zeros(nx * ny * nz + 1, dtype=np.int64)
     for index in range(count):

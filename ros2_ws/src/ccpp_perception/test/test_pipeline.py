@@ -199,3 +199,6 @@ def test_bucket_neighbour_search_is_exact_or_gives_up_with_nan(max_ring):
     else:
         assert answered.any() and not answered.all(), 'far outliers need more rings than allowed'
     assert np.isnan(mean_neighbour_distance(points[:8], np.arange(8), 8, 0.1, -1)).all()
+    # Cells far too small for the cloud's extent: coarser buckets, the same distances.
+    tiny = mean_neighbour_distance(points, queries, 8, 1e-6, -1)
+    np.testing.assert_allclose(tiny, expected, rtol=1e-12)
