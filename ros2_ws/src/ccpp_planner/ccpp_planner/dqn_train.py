@@ -102,6 +102,9 @@ class TrainConfig:
     'Large-margin loss: the demonstrated move must beat the others by this much.'
     margin_weight: float = 1.0
     'Weight of the large-margin loss against the TD loss.'
+    init_weights: str = ''
+    ('Network weights to start from (fine-tuning): a run\'s best_network.pt, of this preset. '
+     'Empty: fresh weights.')
 
 
 PRESETS = {
@@ -368,6 +371,8 @@ def train(config: TrainConfig, resume: bool = False, runs: Path = Path('runs')) 
                    else EgocentricObservation())
     spec = observation.spec
     network = make_network(spec)
+    if config.init_weights and not resume:
+        network.load_state_dict(initial_weights(Path(config.init_weights), network))
     target = make_network(spec)
     target.load_state_dict(network.state_dict())
     optimizer = torch.optim.Adam(network.parameters(), lr=config.learning_rate)
@@ -500,6 +505,24 @@ def train(config: TrainConfig, resume: bool = False, runs: Path = Path('runs')) 
         'evaluation': {'held_out_thesis_maps': config.eval_maps, 'seed': 1_000_000,
                        'coverage_mean': final}, 'steps': step,
         'training_seconds': time.time() - began})
+
+
+def initial_weights(path: Path, network: nn.Module) -> dict:
+    """Return the weights in `path` (a saved state dict) if they fit `network`; else raise.
+
+    Exported policies are frozen TorchScript, whose weights are folded into the graph: fine-tuning
+    starts from the run's best_network.pt that the export was made from.
+    """
+    try:
+        state = torch.load(path, map_location='cpu', weights_only=True)
+    except Exception as error:  # torch raises RuntimeError, pickle errors, OSError
+        raise ValueError(f'--init-weights {path}: not a readable torch state dict ({error})')
+    expected = network.state_dict()
+    if not isinstance(state, dict) or {k: tuple(v.shape) for k, v in state.items()} != {
+            k: tuple(v.shape) for k, v in expected.items()}:
+        raise ValueError(f'--init-weights {path}: weights do not fit this preset\'s network '
+                         f'(a best_network.pt of the same preset is needed)')
+    return state
 
 
 def save_checkpoint(run_dir, network, target, optimizer, memory, step, episodes, best,

@@ -87,6 +87,24 @@ def test_resume_continues_the_step_counter_and_the_replay_memory(tmp_path, capsy
     assert int(replay['meta'][2]) == 640
 
 
+def test_fine_tuning_starts_from_the_given_weights(trained, tmp_path):
+    weights = trained / 'ccpp' / 'best_network.pt'
+    args = ['--preset', 'ccpp', '--run-name', 'f', '--runs', str(tmp_path), '--init-weights',
+            str(weights), '--total-steps', '0', '--pretrain-updates', '0',
+            '--demo-transitions', '50', '--eval-maps', '2', '--num-games', '2']
+    assert train_main(args) == 0
+    module, spec, _ = load_policy(tmp_path / 'f' / 'policy.pt')
+    network = make_network(spec)
+    network.load_state_dict(torch.load(weights))
+    network.eval()
+    planes, features = torch.rand(5, spec.planes, spec.height, spec.width), torch.rand(5, 30)
+    with torch.no_grad():
+        assert torch.allclose(module(planes, features), network(planes, features), atol=1e-5)
+    thesis = trained / 'thesis' / 'best_network.pt'
+    with pytest.raises(ValueError, match='do not fit'):
+        train_main(args[:7] + [str(thesis)] + args[8:])
+
+
 def test_n_step_returns_sum_discounted_rewards_and_stop_at_the_episode_end():
     from ccpp_planner.dqn_train import NStepReturns
     returns = NStepReturns(games=1, n=3, gamma=0.5)
