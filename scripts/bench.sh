@@ -6,6 +6,6 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 lib=$root/ros2_ws/install/ccpp_planner/lib/ccpp_planner
 share=$root/ros2_ws/install/ccpp_planner/share/ccpp_planner
 "$lib/ccpp-bench" --maps thesis:1000:7 --out "$root/out/bench-thesis-1000" \
-    --policies random,spiral,boustrophedon,spiral-bt,boustrophedon-bt,greedy,warnsdorff-bt,dqn,dqn+safety,dqn-thesis
+    --policies random,spiral,boustrophedon,spiral-bt,boustrophedon-bt,greedy,warnsdorff-bt,warnsdorff-rollout,dqn,dqn+safety,dqn-thesis
 "$lib/ccpp-bench" --scenarios "$share/scenarios/basement.yaml" --cell-size 0.5 \
-    --policies greedy,spiral-bt,warnsdorff-bt,dqn+safety --curve-budgets '' --out "$root/out/bench-basement"
+    --policies greedy,spiral-bt,warnsdorff-bt,warnsdorff-rollout,dqn+safety --curve-budgets '' --out "$root/out/bench-basement"

@@ -9,7 +9,8 @@ from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from ccpp_planner.coverage_game import ACTION_STEPS, DOWN, FREE, LEFT, RIGHT, UP
+from ccpp_planner.coverage_game import (ACTION_STEPS, CoverageGames, DOWN, FREE, LEFT, OBSTACLE,
+                                        RIGHT, UP)
 from ccpp_planner.planning import (action_towards, Cell, is_open, onward_degree,
                                    path_to_nearest_unvisited, route_still_valid)
 
@@ -54,6 +55,12 @@ def neighbour(robot: Cell, action: int) -> Cell:
     """Return the cell one move away."""
     d_row, d_col = ACTION_STEPS[action]
     return robot[0] + int(d_row), robot[1] + int(d_col)
+
+
+def is_blocked(known: np.ndarray, cell: Cell) -> bool:
+    """Return whether `cell` is outside the map or a known obstacle."""
+    inside = 0 <= cell[0] < known.shape[0] and 0 <= cell[1] < known.shape[1]
+    return not inside or known[cell] == OBSTACLE
 
 
 def is_unvisited_free(known: np.ndarray, cell: Cell) -> bool:
@@ -275,5 +282,65 @@ class GreedyFrontierPolicy(Policy):
         return self.heading
 
 
+class RolloutPlanner(Policy):
+    """One step of rollout (Bertsekas' rollout algorithm) over a base planner, on the known map.
+
+    For each move onto a cell not known to be an obstacle, a simulated game starts from what the
+    robot knows, with every unknown cell taken as free (the optimistic belief), makes the move and
+    lets the base planner play on, with the robot's own sensing window, until that belief is
+    covered or the budget is spent. The move whose rollout covers most, with the fewest moves, is
+    taken; on a tie the base planner's own move. It needs nothing the robot does not know: four
+    rollouts per decision, some 20 ms on a 10 x 10 map, against microseconds for the base planner.
+    """
+
+    def __init__(self, base: str = 'warnsdorff-bt', seed: int = 0, radius: int = 2,
+                 move_cost: float = 1e-3) -> None:
+        self.base_name, self.seed, self.radius, self.move_cost = base, seed, radius, move_cost
+        self.own = make_policy(base, seed)
+        self.rollouts = [make_policy(base, seed) for _ in range(4)]
+        self.games: Optional[CoverageGames] = None
+
+    def reset(self, known, robot, budget_left):
+        self.own.reset(known, robot, budget_left)
+
+    def act(self, known, robot, budget_left):
+        own = self.own.act(known, robot, budget_left)
+        rows, cols = known.shape
+        if self.games is None or (self.games.rows, self.games.cols) != (rows, cols):
+            self.games = CoverageGames(4, rows, cols, self.radius)
+        games, belief = self.games, known == OBSTACLE
+        moves = [a for a in range(4) if not is_blocked(known, neighbour(robot, a))]
+        if len(moves) < 2:
+            return own
+        for action in range(4):
+            games.reset_game(action, belief, robot, budget_left if action in moves else 0, known)
+            self.rollouts[action].reset(games.known[action], robot, budget_left)
+        games.step(np.arange(4))
+        for action in range(4):
+            self.rollouts[action].heading = action
+        while not games.done.all():
+            actions = np.zeros(4, dtype=np.int64)
+            for game in np.flatnonzero(~games.done):
+                cell = (int(games.robot[game, 0]), int(games.robot[game, 1]))
+                actions[game] = self.rollouts[game].act(games.known[game], cell,
+                                                        int(games.budget_left[game]))
+            games.step(actions)
+        score = games.covered - self.move_cost * games.moves
+        best = max(moves, key=lambda action: score[action])
+        if own in moves and score[own] >= score[best]:
+            return own
+        # The base planner follows the rollout's move from here: its route is void.
+        self.own.route = []
+        self.own.heading = best
+        return best
+
+
+@register_policy('warnsdorff-rollout')
+def warnsdorff_rollout(seed: int = 0) -> Policy:
+    """Return one step of rollout over warnsdorff-bt on the known map (unknown cells free)."""
+    return RolloutPlanner('warnsdorff-bt', seed)
+
+
 CLASSICAL_POLICIES: Tuple[str, ...] = ('random', 'spiral', 'boustrophedon', 'spiral-bt',
-                                       'boustrophedon-bt', 'greedy', 'warnsdorff-bt')
+                                       'boustrophedon-bt', 'greedy', 'warnsdorff-bt',
+                                       'warnsdorff-rollout')

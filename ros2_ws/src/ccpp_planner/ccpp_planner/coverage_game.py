@@ -93,8 +93,12 @@ class CoverageGames:
         self._window_cols = np.tile(window, window.size)
 
     def reset_game(self, game: int, obstacles: np.ndarray, start: Tuple[int, int],
-                   budget: int) -> None:
-        """Start game `game` on a map (bool obstacle grid) at `start` with `budget` moves."""
+                   budget: int, known: Optional[np.ndarray] = None) -> None:
+        """Start game `game` on a map (bool obstacle grid) at `start` with `budget` moves.
+
+        `known` (thesis cell states) starts the game from what a robot has already sensed and
+        visited instead of from an unknown map; it must agree with `obstacles`.
+        """
         obstacles = np.asarray(obstacles, dtype=bool)
         if obstacles.shape != (self.rows, self.cols):
             raise ValueError(f'map shape {obstacles.shape} != game shape {(self.rows, self.cols)}')
@@ -103,12 +107,20 @@ class CoverageGames:
         pad = self._pad
         inner = (slice(pad, pad + self.rows), slice(pad, pad + self.cols))
         self._truth[game][inner] = np.where(obstacles, OBSTACLE, FREE)
-        self._known[game][inner] = UNKNOWN
+        if known is None:
+            self._known[game][inner] = UNKNOWN
+        else:
+            known = np.asarray(known, dtype=np.uint8)
+            if known.shape != obstacles.shape:
+                raise ValueError(f'known map shape {known.shape} != map shape {obstacles.shape}')
+            if ((known != UNKNOWN) & (obstacles != (known == OBSTACLE))).any():
+                raise ValueError('known map disagrees with the obstacles where it was sensed')
+            self._known[game][inner] = known
         self.reachable[game] = int(reachable_cells(obstacles, tuple(start)).sum())
         self.robot[game] = start
         self._known[game, start[0] + pad, start[1] + pad] = VISITED
         self.moves[game] = self.bumps[game] = self.revisits[game] = 0
-        self.covered[game] = 1
+        self.covered[game] = int((self.known[game] == VISITED).sum())
         self.budget[game] = budget
         self._sense(np.array([game]))
 

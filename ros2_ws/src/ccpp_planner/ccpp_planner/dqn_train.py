@@ -103,7 +103,7 @@ class TrainConfig:
     margin_weight: float = 1.0
     'Weight of the large-margin loss against the TD loss.'
     init_weights: str = ''
-    ('Network weights to start from (fine-tuning): a run\'s best_network.pt, of this preset. '
+    ('Network weights to start from (fine-tuning): the best_network.pt of a run of this preset. '
      'Empty: fresh weights.')
 
 
@@ -520,8 +520,8 @@ def initial_weights(path: Path, network: nn.Module) -> dict:
     expected = network.state_dict()
     if not isinstance(state, dict) or {k: tuple(v.shape) for k, v in state.items()} != {
             k: tuple(v.shape) for k, v in expected.items()}:
-        raise ValueError(f'--init-weights {path}: weights do not fit this preset\'s network '
-                         f'(a best_network.pt of the same preset is needed)')
+        raise ValueError(f'--init-weights {path}: weights do not fit the network of this preset '
+                         '(a best_network.pt of the same preset is needed)')
     return state
 
 

@@ -18,6 +18,24 @@ def test_backtracking_planners_cover_every_reachable_cell_given_enough_budget(na
         assert result.bumps == 0
 
 
+def test_rollout_planner_covers_every_reachable_cell_and_never_enters_a_known_obstacle():
+    policy = make_policy('warnsdorff-rollout')
+    for episode in thesis_episodes(8, seed=2):
+        episode.budget = 10 * episode.reachable.sum()
+        result = play(policy, episode)
+        assert result.complete and result.bumps == 0
+
+
+def test_rollout_planner_finishes_sooner_than_its_base_where_the_base_leaves_a_cell_behind():
+    # A held-out selection map where warnsdorff-bt needs 91 moves for 85 cells and comes back
+    # for a cell it passed; the rollouts on the known map see that before moving on.
+    episode = thesis_episodes(2, seed=1_000_000)[1]
+    base = play(make_policy('warnsdorff-bt'), episode)
+    rollout = play(make_policy('warnsdorff-rollout'), episode)
+    assert base.complete and rollout.complete
+    assert rollout.moves < base.moves and rollout.revisits < base.revisits
+
+
 def test_greedy_walks_around_a_wall_it_discovers():
     obstacles = np.zeros((7, 7), dtype=bool)
     obstacles[3, :6] = True

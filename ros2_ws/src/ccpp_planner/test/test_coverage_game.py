@@ -91,6 +91,28 @@ def test_reachable_cells_are_the_free_cells_4_connected_to_the_start():
         reachable_cells(obstacles, (0, 1))
 
 
+def test_a_game_started_from_a_known_map_plays_on_as_the_original():
+    rng = np.random.default_rng(3)
+    obstacles = np.zeros((8, 8), dtype=bool)
+    obstacles[2:4, 3:6] = True
+    original = single_game(obstacles, (0, 0), budget=60)
+    for action in (RIGHT, RIGHT, DOWN, DOWN, LEFT):
+        original.step(np.array([action]))
+    copy = CoverageGames(1, 8, 8, radius=2)
+    robot = tuple(original.robot[0])
+    copy.reset_game(0, obstacles, robot, int(original.budget_left[0]), original.known[0])
+    assert copy.covered[0] == original.covered[0] == 6  # the start and five new cells
+    np.testing.assert_array_equal(copy.known[0], original.known[0])
+    for action in rng.integers(0, 4, size=30):
+        a, b = original.step(np.array([action])), copy.step(np.array([action]))
+        for x, y in zip(a, b):
+            np.testing.assert_array_equal(x, y)
+    wrong = original.known[0].copy()
+    wrong[2, 3] = FREE  # a sensed obstacle that the map does not have
+    with pytest.raises(ValueError, match='disagrees'):
+        copy.reset_game(0, obstacles, robot, 10, wrong)
+
+
 def test_batched_games_step_independently():
     games = CoverageGames(2, 4, 4)
     games.reset_game(0, np.zeros((4, 4), dtype=bool), (0, 0), 10)
