@@ -86,8 +86,12 @@ def plot_coverage_vs_budget(path: Path, budgets: Sequence[int],
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     figure, axis = plt.subplots(figsize=(6.4, 4.2))
-    for policy, coverage in curves.items():
-        axis.plot(budgets, [100 * c for c in coverage], marker='o', label=policy)
+    # tab20 in steps of two, then the lighter halves: distinct colours for up to 20 policies.
+    colours = plt.get_cmap('tab20').colors
+    for index, (policy, coverage) in enumerate(curves.items()):
+        colour = colours[(2 * index) % 20 + (2 * index // 20) % 2]
+        axis.plot(budgets, [100 * c for c in coverage], marker='osD^v<>'[index % 7],
+                  color=colour, label=policy)
     axis.set_xlabel('movement budget (moves)')
     axis.set_ylabel('mean coverage of reachable cells (%)')
     axis.set_ylim(0, 101)
