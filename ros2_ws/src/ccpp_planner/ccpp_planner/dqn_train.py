@@ -59,6 +59,8 @@ class TrainConfig:
     'Largest movement budget of a training game.'
     radius: int = 2
     'Sensing radius in cells (5 x 5 window).'
+    window_radius: int = 5
+    "Half side of the ccpp preset's egocentric map window (5: 11 x 11 cells around the robot)."
     buffer_size: int = 100_000
     'Replay memory size, in transitions.'
     batch_size: int = 128
@@ -109,7 +111,7 @@ class TrainConfig:
 
 PRESETS = {
     'ccpp': {'gamma': 0.97, 'epsilon_start': 0.2, 'epsilon_end': 0.01, 'epsilon_fraction': 0.3,
-             'n_step': 5, 'demonstrator': 'warnsdorff-bt', 'demo_transitions': 200_000,
+             'n_step': 5, 'demonstrator': 'warnsdorff-rollout', 'demo_transitions': 200_000,
              'pretrain_updates': 20_000, 'learning_starts': 2_000},
     'thesis': {'preset': 'thesis', 'run_name': 'thesis', 'buffer_size': 50_000,
                'batch_size': 128, 'gamma': 0.95, 'tau': 0.003, 'updates_per_batch_step': 1},
@@ -368,7 +370,7 @@ def train(config: TrainConfig, resume: bool = False, runs: Path = Path('runs')) 
     rng = np.random.default_rng(config.seed)
     size = config.map_size
     observation = (ThesisObservation(size, config.num_games) if config.preset == 'thesis'
-                   else EgocentricObservation())
+                   else EgocentricObservation(config.window_radius))
     spec = observation.spec
     network = make_network(spec)
     if config.init_weights and not resume:

@@ -124,9 +124,10 @@ def test_n_step_returns_sum_discounted_rewards_and_stop_at_the_episode_end():
 
 def test_pre_training_on_demonstrations_makes_the_network_act_like_its_demonstrator(tmp_path):
     from ccpp_planner.dqn_train import demonstrations, parse_config
-    args = ['--preset', 'ccpp', '--run-name', 'd', '--runs', str(tmp_path), '--total-steps', '16',
-            '--demo-transitions', '4000', '--pretrain-updates', '400', '--eval-maps', '4',
-            '--learning-starts', '10000']
+    # warnsdorff-bt rather than the preset's slower warnsdorff-rollout: any demonstrator will do.
+    args = ['--preset', 'ccpp', '--run-name', 'd', '--runs', str(tmp_path), '--demonstrator',
+            'warnsdorff-bt', '--total-steps', '16', '--demo-transitions', '4000',
+            '--pretrain-updates', '400', '--eval-maps', '4', '--learning-starts', '10000']
     assert train_main(args) == 0
     config, _, _ = parse_config(args[:-8] + ['--seed', '99', '--demo-transitions', '1000'])
     held_out = demonstrations(config, EgocentricObservation(), EgocentricObservation().spec)
