@@ -303,6 +303,11 @@ def mean_neighbour_distance(points, queries, k, cell_size, max_ring):
 
     A k-d tree (scipy's cKDTree) took 1.3 ms to build over the 7 000 voxel centroids of an
     HD720 frame before it answered a single query; the buckets take some 0.05 ms.
+
+    The ring search is lattice_mean_neighbour_distance's, over buckets instead of one slot per
+    voxel. The two are kept apart on purpose: for the common case the slot lookup is faster
+    (3.0 ms against 4.5 ms for all centroids of an HD720 frame), and a ring walk shared through
+    a callback or generator would cost numba more than the repeated lines.
     """
     count = points.shape[0]
     result = np.full(queries.shape[0], np.nan)

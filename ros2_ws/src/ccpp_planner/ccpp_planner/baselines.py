@@ -282,6 +282,17 @@ class GreedyFrontierPolicy(Policy):
         return self.heading
 
 
+def play_out(games: CoverageGames, policies: List[Policy]) -> None:
+    """Step every game of `games` with its own policy (`policies[game]`) until all are over."""
+    while not games.done.all():
+        actions = np.zeros(games.batch, dtype=np.int64)
+        for game in np.flatnonzero(~games.done):
+            cell = (int(games.robot[game, 0]), int(games.robot[game, 1]))
+            actions[game] = policies[game].act(games.known[game], cell,
+                                               int(games.budget_left[game]))
+        games.step(actions)
+
+
 class RolloutPlanner(Policy):
     """One step of rollout (Bertsekas' rollout algorithm) over a base planner, on the known map.
 
@@ -318,13 +329,7 @@ class RolloutPlanner(Policy):
         games.step(np.arange(4))
         for action in range(4):
             self.rollouts[action].heading = action
-        while not games.done.all():
-            actions = np.zeros(4, dtype=np.int64)
-            for game in np.flatnonzero(~games.done):
-                cell = (int(games.robot[game, 0]), int(games.robot[game, 1]))
-                actions[game] = self.rollouts[game].act(games.known[game], cell,
-                                                        int(games.budget_left[game]))
-            games.step(actions)
+        play_out(games, self.rollouts)
         score = games.covered - self.move_cost * games.moves
         best = max(moves, key=lambda action: score[action])
         if own in moves and score[own] >= score[best]:

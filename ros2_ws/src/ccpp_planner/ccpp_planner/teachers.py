@@ -10,7 +10,7 @@ from typing import List
 
 import numpy as np
 
-from ccpp_planner.baselines import make_policy, Policy
+from ccpp_planner.baselines import make_policy, play_out, Policy
 from ccpp_planner.coverage_game import ACTION_STEPS, CoverageGames, VISITED
 from ccpp_planner.planning import Cell
 
@@ -48,12 +48,6 @@ class RolloutTeacher(Policy):
             self.base[action].reset(games.known[action], robot, budget_left)
             self.base[action].heading = action
         games.step(np.arange(4))
-        while not games.done.all():
-            actions = np.zeros(4, dtype=np.int64)
-            for game in np.flatnonzero(~games.done):
-                cell = (int(games.robot[game, 0]), int(games.robot[game, 1]))
-                actions[game] = self.base[game].act(games.known[game], cell,
-                                                    int(games.budget_left[game]))
-            games.step(actions)
+        play_out(games, self.base)
         score = games.covered - self.move_cost * games.moves
         return max(moves, key=lambda action: score[action])
