@@ -41,11 +41,17 @@ def start(ros, parameters=()):
     return node, listener, grids
 
 
-def mug_centre_in_base_link():
-    """Find the mug independently of the pipeline: open3d plane fit, points above, DBSCAN."""
+def mug_centre_in_base_link(raw_cloud):
+    """Find the mug independently of the pipeline: open3d plane fit, points above, DBSCAN.
+
+    On the bag's own cloud (the real stereo points, already in the REP-103 camera frame).
+    """
     import open3d as o3d
-    cloud = o3d.io.read_point_cloud(str(PCD))
-    points = optical_to_rep103(np.asarray(cloud.points))
+    from ccpp_perception.cloud_cdr import read_point_cloud
+    cloud = read_point_cloud(raw_cloud)
+    points = xyz_view(cloud.fields, cloud.point_step, cloud.width, cloud.height,
+                      cloud.is_bigendian, cloud.data).reshape(-1, 3).astype(np.float64)
+    points = points[np.isfinite(points).all(axis=1)]
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     plane, _ = cloud.segment_plane(0.01, 3, 500)
     plane = np.asarray(plane) * np.sign(plane[2])
@@ -58,7 +64,6 @@ def mug_centre_in_base_link():
     return (mug @ mount.rotation().T + mount.translation()).mean(axis=0)
 
 
-@pytest.mark.skipif(not PCD.is_file(), reason='shared data not beside the checkout')
 def test_real_stereo_bag_gives_table_ground_and_the_mug_as_the_only_obstacle(ros):
     from rosbags.rosbag2 import Reader
     node, listener, grids = start(ros, table_parameters())
@@ -78,7 +83,7 @@ def test_real_stereo_bag_gives_table_ground_and_the_mug_as_the_only_obstacle(ros
     grid = grid_array(grid_message)
     resolution = grid_message.info.resolution
     origin = grid_message.info.origin.position
-    mug = mug_centre_in_base_link()
+    mug = mug_centre_in_base_link(raw_clouds[0])
     row, col = int((mug[1] - origin.y) / resolution), int((mug[0] - origin.x) / resolution)
     assert (grid[row - 1:row + 2, col - 1:col + 2] == OBSTACLE).any(), 'mug not where it stands'
     rows, cols = np.nonzero(grid == OBSTACLE)
@@ -88,6 +93,23 @@ def test_real_stereo_bag_gives_table_ground_and_the_mug_as_the_only_obstacle(ros
     assert distance.max() <= 0.05 + 1.5 * resolution, 'an obstacle cell away from the mug'
     assert (grid == GROUND).sum() > 50
     assert grid[row, col + 4] == GROUND or grid[row, col - 4] == GROUND  # table top around it
+
+
+@pytest.mark.skipif(not PCD.is_file(), reason='shared data not beside the checkout')
+def test_the_bag_holds_the_real_stereo_points_in_the_rep103_camera_frame():
+    import open3d as o3d
+    from rosbags.rosbag2 import Reader
+    from ccpp_perception.cloud_cdr import read_point_cloud
+    with Reader(BAG) as reader:
+        raw = next(raw for _, _, raw in reader.messages())
+    cloud = read_point_cloud(raw)
+    ours = xyz_view(cloud.fields, cloud.point_step, cloud.width, cloud.height,
+                    cloud.is_bigendian, cloud.data).reshape(-1, 3).astype(np.float64)
+    ours = ours[np.isfinite(ours).all(axis=1)]
+    source = np.asarray(o3d.io.read_point_cloud(str(PCD)).points)
+    source = optical_to_rep103(source[np.isfinite(source).all(axis=1)])
+    assert len(ours) == len(source)
+    np.testing.assert_allclose(ours[np.lexsort(ours.T)], source[np.lexsort(source.T)], atol=1e-6)
 
 
 def small_cloud(frame_id='zed_left_camera_frame'):
