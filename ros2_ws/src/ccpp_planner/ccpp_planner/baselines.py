@@ -301,7 +301,8 @@ class RolloutPlanner(Policy):
     lets the base planner play on, with the robot's own sensing window, until that belief is
     covered or the budget is spent. The move whose rollout covers most, with the fewest moves, is
     taken; on a tie the base planner's own move. It needs nothing the robot does not know: four
-    rollouts per decision, some 20 ms on a 10 x 10 map, against microseconds for the base planner.
+    rollouts per decision, 4–5 ms on a 10 x 10 map and 50 ms on the basement map (one core),
+    against some 10 µs for the base planner.
     """
 
     def __init__(self, base: str = 'warnsdorff-bt', seed: int = 0, radius: int = 2,
