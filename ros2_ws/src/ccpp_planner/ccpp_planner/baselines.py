@@ -307,7 +307,7 @@ class RolloutPlanner(Policy):
 
     def __init__(self, base: str = 'warnsdorff-bt', seed: int = 0, radius: int = 2,
                  move_cost: float = 1e-3) -> None:
-        self.base_name, self.seed, self.radius, self.move_cost = base, seed, radius, move_cost
+        self.radius, self.move_cost = radius, move_cost
         self.own = make_policy(base, seed)
         self.rollouts = [make_policy(base, seed) for _ in range(4)]
         self.games: Optional[CoverageGames] = None
