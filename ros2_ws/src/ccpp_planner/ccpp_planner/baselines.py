@@ -11,7 +11,7 @@ import numpy as np
 
 from ccpp_planner.coverage_game import (ACTION_STEPS, CoverageGames, DOWN, FREE, LEFT, OBSTACLE,
                                         RIGHT, UP)
-from ccpp_planner.planning import (action_towards, Cell, is_open, onward_degree,
+from ccpp_planner.planning import (action_towards, blocked_moves, Cell, is_open, onward_degree,
                                    path_to_nearest_unvisited, route_still_valid)
 
 
@@ -55,12 +55,6 @@ def neighbour(robot: Cell, action: int) -> Cell:
     """Return the cell one move away."""
     d_row, d_col = ACTION_STEPS[action]
     return robot[0] + int(d_row), robot[1] + int(d_col)
-
-
-def is_blocked(known: np.ndarray, cell: Cell) -> bool:
-    """Return whether `cell` is outside the map or a known obstacle."""
-    inside = 0 <= cell[0] < known.shape[0] and 0 <= cell[1] < known.shape[1]
-    return not inside or known[cell] == OBSTACLE
 
 
 def is_unvisited_free(known: np.ndarray, cell: Cell) -> bool:
@@ -321,7 +315,7 @@ class RolloutPlanner(Policy):
         if self.games is None or (self.games.rows, self.games.cols) != (rows, cols):
             self.games = CoverageGames(4, rows, cols, self.radius)
         games, belief = self.games, known == OBSTACLE
-        moves = [a for a in range(4) if not is_blocked(known, neighbour(robot, a))]
+        moves = np.flatnonzero(~blocked_moves(known, robot)).tolist()
         if len(moves) < 2:
             return own
         for action in range(4):

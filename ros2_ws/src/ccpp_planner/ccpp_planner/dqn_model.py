@@ -27,20 +27,10 @@ import torch
 from torch import nn
 
 from ccpp_planner.coverage_game import ACTION_STEPS, ACTIONS, FREE, OBSTACLE, UNKNOWN, VISITED
-from ccpp_planner.planning import onward_degree, path_to_nearest_unvisited
+from ccpp_planner.planning import blocked_moves, onward_degree, path_to_nearest_unvisited
 
 # Bumped whenever a preset's observation changes: a policy file of another version is refused.
 OBSERVATION_VERSIONS = {'ccpp': 2, 'thesis': 1}
-
-
-def blocked_moves(known: np.ndarray, robot: Sequence[int]) -> np.ndarray:
-    """Return, per action, whether it leads into a known obstacle or across the border."""
-    rows, cols = known.shape
-    blocked = np.zeros(4, dtype=bool)
-    for action, (d_row, d_col) in enumerate(ACTION_STEPS.tolist()):
-        row, col = robot[0] + d_row, robot[1] + d_col
-        blocked[action] = not (0 <= row < rows and 0 <= col < cols) or known[row, col] == OBSTACLE
-    return blocked
 
 
 @dataclass

@@ -15,8 +15,8 @@ import torch
 
 from ccpp_planner.baselines import Policy, register_policy
 from ccpp_planner.coverage_game import VISITED
-from ccpp_planner.dqn_model import blocked_moves, load_policy, make_observation
-from ccpp_planner.planning import (action_towards, Cell, path_to_nearest_unvisited,
+from ccpp_planner.dqn_model import load_policy, make_observation
+from ccpp_planner.planning import (action_towards, blocked_moves, Cell, path_to_nearest_unvisited,
                                    route_still_valid)
 
 MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt'}

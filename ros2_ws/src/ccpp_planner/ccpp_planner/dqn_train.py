@@ -31,10 +31,10 @@ from torch import nn
 from tqdm import tqdm
 
 from ccpp_planner.coverage_game import CoverageGames
-from ccpp_planner.dqn_model import (blocked_moves, EgocentricObservation, export_policy,
-                                    make_network, make_observation, ObservationSpec,
-                                    ThesisObservation)
+from ccpp_planner.dqn_model import (EgocentricObservation, export_policy, make_network,
+                                    make_observation, ObservationSpec, ThesisObservation)
 from ccpp_planner.maps import random_free_start, thesis_episodes, thesis_map
+from ccpp_planner.planning import blocked_moves
 
 
 @dataclass

@@ -19,6 +19,16 @@ def action_towards(robot: Cell, cell: Cell) -> int:
     raise ValueError(f'{cell} is not a 4-neighbour of {robot}')
 
 
+def blocked_moves(known: np.ndarray, robot: Sequence[int]) -> np.ndarray:
+    """Return, per action, whether it leads into a known obstacle or across the border."""
+    rows, cols = known.shape
+    blocked = np.zeros(4, dtype=bool)
+    for action, (d_row, d_col) in enumerate(ACTION_STEPS.tolist()):
+        row, col = robot[0] + d_row, robot[1] + d_col
+        blocked[action] = not (0 <= row < rows and 0 <= col < cols) or known[row, col] == OBSTACLE
+    return blocked
+
+
 def is_open(known: np.ndarray, cell: Cell) -> bool:
     """Return whether `cell` is inside the map and known to be traversable (free or visited)."""
     row, col = cell
