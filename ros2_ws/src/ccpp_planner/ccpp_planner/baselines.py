@@ -5,7 +5,8 @@ known map in thesis cell states. `POLICIES` is the registry the benchmark and th
 use; `register_policy` adds one (the DQN policies register themselves from ccpp_planner.dqn).
 """
 
-from typing import Callable, Dict, List, Optional, Tuple
+import copy
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -26,6 +27,29 @@ class Policy:
     def act(self, known: np.ndarray, robot: Cell, budget_left: int) -> int:
         """Return the next action (index into coverage_game.ACTIONS)."""
         raise NotImplementedError
+
+    def moved(self, action: int) -> None:
+        """Take note that the robot made `action` without this policy choosing it.
+
+        That happens on the first move of a rollout and when a rollout planner overrides its
+        base: plans that assumed another move are void.
+        """
+
+    def clone(self) -> 'Policy':
+        """Return an independent copy for simulated games (rollouts)."""
+        return copy.deepcopy(self)
+
+    @classmethod
+    def act_together(cls, policies: Sequence['Policy'], known: np.ndarray, robots: np.ndarray,
+                     budget_left: np.ndarray) -> np.ndarray:
+        """Return one action per game, `policies[i]` deciding game i (all of this class).
+
+        The default asks each in turn; a policy whose decisions batch well (a network) overrides
+        it.
+        """
+        return np.array([policy.act(known[i], (int(robots[i, 0]), int(robots[i, 1])),
+                                    int(budget_left[i])) for i, policy in enumerate(policies)],
+                        dtype=np.int64)
 
 
 PolicyFactory = Callable[..., Policy]
@@ -94,6 +118,10 @@ class BacktrackingPlanner(Policy):
 
     def reset(self, known, robot, budget_left):
         self.heading = UP
+        self.route = []
+
+    def moved(self, action):
+        self.heading = action
         self.route = []
 
     def local_move(self, known: np.ndarray, robot: Cell) -> Optional[int]:
@@ -267,6 +295,9 @@ class GreedyFrontierPolicy(Policy):
     def reset(self, known, robot, budget_left):
         self.heading = UP
 
+    def moved(self, action):
+        self.heading = action
+
     def act(self, known, robot, budget_left):
         first = [self.heading] + [a for a in range(4) if a != self.heading]
         path = path_to_nearest_unvisited(known, robot, first)
@@ -278,12 +309,20 @@ class GreedyFrontierPolicy(Policy):
 
 def play_out(games: CoverageGames, policies: List[Policy]) -> None:
     """Step every game of `games` with its own policy (`policies[game]`) until all are over."""
+    kind = type(policies[0])
+    together = all(type(policy) is kind for policy in policies)
     while not games.done.all():
         actions = np.zeros(games.batch, dtype=np.int64)
-        for game in np.flatnonzero(~games.done):
-            cell = (int(games.robot[game, 0]), int(games.robot[game, 1]))
-            actions[game] = policies[game].act(games.known[game], cell,
-                                               int(games.budget_left[game]))
+        live = np.flatnonzero(~games.done)
+        if together:
+            actions[live] = kind.act_together([policies[game] for game in live],
+                                              games.known[live], games.robot[live],
+                                              games.budget_left[live])
+        else:
+            for game in live:
+                actions[game] = Policy.act_together([policies[game]], games.known[[game]],
+                                                    games.robot[[game]],
+                                                    games.budget_left[[game]])[0]
         games.step(actions)
 
 
@@ -295,15 +334,16 @@ class RolloutPlanner(Policy):
     lets the base planner play on, with the robot's own sensing window, until that belief is
     covered or the budget is spent. The move whose rollout covers most, with the fewest moves, is
     taken; on a tie the base planner's own move. It needs nothing the robot does not know: four
-    rollouts per decision, 4–5 ms on a 10 x 10 map and 50 ms on the basement map (one core),
-    against some 10 µs for the base planner.
+    rollouts per decision, 4–5 ms on a 10 x 10 map and 50 ms on the basement map (one core)
+    over warnsdorff-bt, against some 10 µs for the base planner. The base is any registered
+    policy (`options` go to its factory); `dqn-rollout` uses the network with its safety layer.
     """
 
     def __init__(self, base: str = 'warnsdorff-bt', seed: int = 0, radius: int = 2,
-                 move_cost: float = 1e-3) -> None:
+                 move_cost: float = 1e-3, **options) -> None:
         self.radius, self.move_cost = radius, move_cost
-        self.own = make_policy(base, seed)
-        self.rollouts = [make_policy(base, seed) for _ in range(4)]
+        self.own = make_policy(base, seed, **options)
+        self.rollouts = [self.own.clone() for _ in range(4)]
         self.games: Optional[CoverageGames] = None
 
     def reset(self, known, robot, budget_left):
@@ -320,18 +360,18 @@ class RolloutPlanner(Policy):
             return own
         for action in range(4):
             games.reset_game(action, belief, robot, budget_left if action in moves else 0, known)
-            self.rollouts[action].reset(games.known[action], robot, budget_left)
         games.step(np.arange(4))
-        for action in range(4):
-            self.rollouts[action].heading = action
+        for action in moves:
+            cell = (int(games.robot[action, 0]), int(games.robot[action, 1]))
+            self.rollouts[action].reset(games.known[action], cell,
+                                        int(games.budget_left[action]))
+            self.rollouts[action].moved(action)
         play_out(games, self.rollouts)
         score = games.covered - self.move_cost * games.moves
         best = max(moves, key=lambda action: score[action])
         if own in moves and score[own] >= score[best]:
             return own
-        # The base planner follows the rollout's move from here: its route is void.
-        self.own.route = []
-        self.own.heading = best
+        self.own.moved(best)  # the base planner follows the rollout's move from here
         return best
 
 

@@ -8,8 +8,10 @@ writes results.json (every episode with its full path), results.md (the table), 
 """
 
 import argparse
+from concurrent.futures import ProcessPoolExecutor
 import json
 import math
+import multiprocessing
 from pathlib import Path
 import sys
 import time
@@ -124,12 +126,69 @@ def parse_arguments(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser.add_argument('--curve-maps', type=int, default=100,
                         help='episodes played at each curve budget (default 100)')
     parser.add_argument('--model', type=Path, help='TorchScript model for the dqn policies')
-    return parser.parse_args(argv)
+    parser.add_argument('--jobs', type=int, default=1,
+                        help='processes that play episodes side by side (default 1; the '
+                             'rollout planners take seconds a game)')
+    args = parser.parse_args(argv)
+    if args.jobs < 1:
+        parser.error('--jobs must be at least 1')
+    return args
+
+
+def play_chunk(name: str, seed: int, options: Dict, episodes: Sequence[Episode], radius: int,
+               rewards: RewardConfig, budget: Optional[int] = None) -> List[EpisodeResult]:
+    """Play `episodes` in order with a fresh policy `name` (one worker's share of the games)."""
+    policy = make_policy(name, seed=seed, **options)
+    return [play(policy, episode, radius, rewards, budget) for episode in episodes]
+
+
+class Player:
+    """Play a policy on a list of episodes, in this process or split over `jobs` processes.
+
+    Each process builds its own policy: a policy's state is one game's, and TorchScript modules
+    do not cross process boundaries. Results come back in episode order.
+    """
+
+    def __init__(self, jobs: int, seed: int, options: Dict, radius: int,
+                 rewards: RewardConfig) -> None:
+        self.jobs, self.seed, self.options = jobs, seed, options
+        self.radius, self.rewards = radius, rewards
+        self.pool = None
+        if jobs > 1:
+            # spawn, not fork: the parent already holds torch and its thread pools.
+            self.pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context('spawn'))
+
+    def play(self, name: str, policy, episodes: Sequence[Episode],
+             budget: Optional[int] = None, progress: Optional[tqdm] = None) -> List[EpisodeResult]:
+        """Return the results of `policy` (called `name`) on `episodes`."""
+        if self.pool is None:
+            results = []
+            for episode in episodes:
+                results.append(play(policy, episode, self.radius, self.rewards, budget))
+                if progress is not None:
+                    progress.update()
+            return results
+        options = self.options if name.startswith('dqn') else {}
+        size = max(1, math.ceil(len(episodes) / (4 * self.jobs)))
+        chunks = [episodes[i:i + size] for i in range(0, len(episodes), size)]
+        futures = [self.pool.submit(play_chunk, name, self.seed, options, chunk, self.radius,
+                                    self.rewards, budget) for chunk in chunks]
+        results = []
+        for future, chunk in zip(futures, chunks):
+            results.extend(future.result())
+            if progress is not None:
+                progress.update(len(chunk))
+        return results
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown()
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run the benchmark; return the process exit code."""
     args = parse_arguments(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
     try:
         episodes: List[Episode] = []
         for spec in args.maps:
@@ -149,12 +208,20 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return 2
 
     began = time.time()
-    results: Dict[str, List[EpisodeResult]] = {name: [] for name in names}
+    player = Player(args.jobs, args.seed, options, args.radius, rewards)
+    try:
+        return report(args, episodes, rewards, names, policies, player, began)
+    finally:
+        player.close()
+
+
+def report(args: argparse.Namespace, episodes: List[Episode], rewards: RewardConfig,
+           names: List[str], policies: Dict, player: Player, began: float) -> int:
+    """Play every policy, print the table and write the outputs; return the exit code."""
+    results: Dict[str, List[EpisodeResult]] = {}
     with tqdm(total=len(names) * len(episodes), desc='episodes', unit='ep') as progress:
         for name, policy in policies.items():
-            for episode in episodes:
-                results[name].append(play(policy, episode, args.radius, rewards))
-                progress.update()
+            results[name] = player.play(name, policy, episodes, progress=progress)
     summary = {name: summarise(results[name]) for name in names}
     table = markdown_table(summary)
     print(table)
@@ -168,13 +235,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         curve_episodes = episodes[:args.curve_maps]
         if budgets:
             for name, policy in tqdm(policies.items(), desc='coverage vs budget', unit='policy'):
-                curves[name] = [float(np.mean([play(policy, e, args.radius, rewards, b).coverage
-                                               for e in curve_episodes])) for b in budgets]
+                curves[name] = [float(np.mean([r.coverage for r in player.play(
+                    name, policy, curve_episodes, b)])) for b in budgets]
             plot_coverage_vs_budget(args.out / 'coverage_vs_budget.png', budgets, curves)
         plot_trajectories(args.out / 'trajectories.png', episodes[:args.examples],
                           {name: results[name][:args.examples] for name in names})
         document = {
-            'command': 'ccpp-bench ' + ' '.join(sys.argv[1:] if argv is None else argv),
+            'command': 'ccpp-bench ' + ' '.join(args.argv),
             'radius': args.radius, 'rewards': rewards.__dict__,
             'maps': args.maps, 'scenarios': [str(s) for s in args.scenarios],
             'summary': summary,

@@ -75,6 +75,15 @@ class EgocentricObservation:
         self.last_robot[games] = -2
         self.heading[games] = -1
 
+    def set_heading(self, game: int, action: int) -> None:
+        """Take `action` as the last move of `game`, whatever the next build sees."""
+        if len(self.heading) <= game:
+            grow = game + 1 - len(self.heading)
+            self.last_robot = np.concatenate([self.last_robot, np.full((grow, 2), -2)])
+            self.heading = np.concatenate([self.heading, np.full(grow, -1)])
+        self.heading[game] = action
+        self.last_robot[game] = -2  # no step is seen from here: the heading stands
+
     def _track_heading(self, robot: np.ndarray) -> None:
         """Update each game's heading from how its robot moved since the last build."""
         if len(self.heading) != len(robot):

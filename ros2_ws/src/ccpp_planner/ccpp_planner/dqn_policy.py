@@ -1,19 +1,22 @@
-"""DQN policies for the benchmark and the planner node: dqn, dqn-thesis and dqn+safety.
+"""DQN policies for the benchmark and the planner node: dqn, dqn-thesis, dqn+safety, dqn-rollout.
 
 * ``dqn`` — greedy argmax of the network alone: no masking, no fallback.
 * ``dqn-thesis`` — the same with the thesis-preset model.
 * ``dqn+safety`` — what the planner node runs: known obstacles and the border are masked out, and
   when the policy loops (no new cell for `patience` moves) it takes the shortest known path to the
   nearest unvisited cell.
+* ``dqn-rollout`` — one step of rollout over dqn+safety on the known map, the lookahead of the
+  classical warnsdorff-rollout with the network as its base policy (tens of ms a decision).
 """
 
+import copy
 from pathlib import Path
 from typing import List, Optional
 
 import numpy as np
 import torch
 
-from ccpp_planner.baselines import Policy, register_policy
+from ccpp_planner.baselines import Policy, register_policy, RolloutPlanner
 from ccpp_planner.coverage_game import VISITED
 from ccpp_planner.dqn_model import load_policy, make_observation
 from ccpp_planner.planning import (action_towards, blocked_moves, Cell, path_to_nearest_unvisited,
@@ -55,6 +58,18 @@ class DqnPolicy(Policy):
         self.moves_without_new_cell = 0
         self._visited = int((known == VISITED).sum())
 
+    def clone(self) -> 'DqnPolicy':
+        """Return a copy with its own game state that shares this one's network."""
+        twin = copy.copy(self)
+        twin.observation = make_observation(self.spec)
+        twin.route = []
+        return twin
+
+    def moved(self, action):
+        self.route = []
+        if hasattr(self.observation, 'set_heading'):
+            self.observation.set_heading(0, action)
+
     def q_values(self, known: np.ndarray, robot: Cell, budget_left: int) -> np.ndarray:
         """Return the network's four Q-values for one game."""
         planes, features = self.observation.build(known[None], np.array([robot]),
@@ -63,8 +78,31 @@ class DqnPolicy(Policy):
             q = self.network(torch.from_numpy(planes).float(), torch.from_numpy(features))
         return q[0].numpy()
 
+    @classmethod
+    def act_together(cls, policies, known, robots, budget_left):
+        """Decide for several games with one forward pass where the policies share a network.
+
+        Rollouts step four simulated games at once; one batched forward costs about as much as
+        one single forward, which was a third of a rollout's time.
+        """
+        network = policies[0].network
+        if len(policies) == 1 or any(policy.network is not network for policy in policies):
+            return super().act_together(policies, known, robots, budget_left)
+        cells = [(int(row), int(col)) for row, col in robots]
+        observed = [policy.observation.build(known[[i]], robots[[i]], budget_left[[i]])
+                    for i, policy in enumerate(policies)]
+        planes = torch.from_numpy(np.concatenate([p for p, _ in observed])).float()
+        features = torch.from_numpy(np.concatenate([f for _, f in observed]))
+        with torch.no_grad():
+            q = network(planes, features).numpy()
+        return np.array([policy.decide(q[i], known[i], cells[i])
+                         for i, policy in enumerate(policies)], dtype=np.int64)
+
     def act(self, known, robot, budget_left):
-        q = self.q_values(known, robot, budget_left)
+        return self.decide(self.q_values(known, robot, budget_left), known, robot)
+
+    def decide(self, q: np.ndarray, known: np.ndarray, robot: Cell) -> int:
+        """Return the move for Q-values `q`: their argmax, or the safety layer's choice."""
         if not self.safety:
             return int(np.argmax(q))
         visited = int((known == VISITED).sum())
@@ -105,3 +143,13 @@ def dqn_thesis(seed: int = 0, model: Optional[Path] = None) -> Policy:
 def dqn_safety(seed: int = 0, model: Optional[Path] = None) -> Policy:
     """Return the ccpp-preset network with masking and the deadlock escape."""
     return DqnPolicy(model, 'ccpp', safety=True, seed=seed)
+
+
+@register_policy('dqn-rollout')
+def dqn_rollout(seed: int = 0, model: Optional[Path] = None) -> Policy:
+    """Return one step of rollout over dqn+safety on the known map (unknown cells free).
+
+    The learned planner with the lookahead of warnsdorff-rollout: the same four simulated games
+    per decision, played on by the network with its safety layer instead of warnsdorff-bt.
+    """
+    return RolloutPlanner('dqn+safety', seed, model=model)

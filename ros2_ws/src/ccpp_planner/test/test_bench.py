@@ -3,6 +3,8 @@
 import json
 from pathlib import Path
 
+import pytest
+
 from ccpp_planner.bench import main
 from ccpp_planner.evaluation import replay_path
 from ccpp_planner.maps import load_scenarios, thesis_episodes
@@ -52,3 +54,17 @@ def test_bad_arguments_give_a_clear_error(capsys):
     assert main(['--policies', 'greedy,astar']) == 2
     assert 'unknown policy' in capsys.readouterr().err
     assert main(['--maps', 'thesis:x:1']) == 2
+
+
+def test_games_split_over_processes_give_the_results_of_one_process(tmp_path):
+    outcomes = []
+    for jobs in ('1', '2'):
+        out = tmp_path / jobs
+        assert main(['--maps', 'thesis:12:5', '--policies', 'greedy,warnsdorff-bt', '--jobs',
+                     jobs, '--out', str(out), '--curve-budgets', '30', '--curve-maps', '6']) == 0
+        document = json.loads((out / 'results.json').read_text())
+        outcomes.append(({p: [r['path'] for r in rs] for p, rs in document['episodes'].items()},
+                         document['coverage_vs_budget']['coverage']))
+    assert outcomes[0] == outcomes[1]
+    with pytest.raises(SystemExit):
+        main(['--jobs', '0'])

@@ -179,3 +179,33 @@ def test_safety_layer_replans_when_the_robot_is_moved_off_its_escape_route():
     known[agent.route[-1] if agent.route else (5, 5)] = 2  # the target turns out an obstacle
     action = agent.act(known, moved_to, 98)
     assert 0 <= action < 4
+
+
+def test_batched_decisions_are_the_decisions_made_one_game_at_a_time():
+    # Rollouts decide four simulated games with one forward pass; that must change nothing.
+    rng = np.random.default_rng(31)
+    episodes = thesis_episodes(8, seed=31)
+    known = np.stack([np.where(e.obstacles, 2, 1).astype(np.uint8) for e in episodes])
+    known[(known == 1) & (rng.random(known.shape) < 0.5)] = 3   # half the free cells visited
+    robots = np.array([e.start for e in episodes])
+    known[np.arange(8), robots[:, 0], robots[:, 1]] = 3
+    budgets = rng.integers(5, 120, size=8)
+    first = make_policy('dqn+safety')
+    alone = [first.clone() for _ in episodes]
+    together = [first.clone() for _ in episodes]
+    for policies in (alone, together):
+        for i, policy in enumerate(policies):
+            policy.reset(known[i], tuple(robots[i]), int(budgets[i]))
+    expected = [policy.act(known[i], tuple(robots[i]), int(budgets[i]))
+                for i, policy in enumerate(alone)]
+    got = type(first).act_together(together, known, robots, budgets)
+    assert got.tolist() == expected
+    assert len(set(expected)) > 1, 'the six states should not all ask for the same move'
+
+
+def test_rollout_over_the_network_covers_every_reachable_cell_without_a_bump():
+    policy = make_policy('dqn-rollout')
+    for episode in thesis_episodes(3, seed=2):
+        episode.budget = 10 * episode.reachable.sum()
+        result = play(policy, episode)
+        assert result.complete and replay_path(episode, result.path)['bumps'] == 0
