@@ -25,11 +25,11 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 
+from ccpp_planner.baselines import make_policy
 from ccpp_planner.coverage_game import FREE, OBSTACLE, UNKNOWN, VISITED
 from ccpp_planner.coverage_map import CoverageMap, Pose2D
 from ccpp_planner.coverage_planner import CoveragePlanner, COVERING, DONE, IDLE, PAUSED, STOPPED
 from ccpp_planner.dqn_model import PolicyFileError
-from ccpp_planner.dqn_policy import DqnPolicy
 from ccpp_planner.motion import MotionLimits, MoveController
 from ccpp_planner.node_parameters import declare_parameters, parameter
 
@@ -46,6 +46,9 @@ class PlannerParameters:
     budget: int = parameter(150, 'movement budget of a run, in moves (cell steps)', 1, 1000000)
     autostart: bool = parameter(False, 'start covering without waiting for start_coverage')
     model_path: str = parameter('', 'TorchScript policy; empty: the shipped ccpp model')
+    lookahead: bool = parameter(False, 'decide by one step of rollout over the network '
+                                '(dqn-rollout): fewer moves per cell on small areas, tens of ms '
+                                'a decision on 10 x 10 cells, more on larger maps')
     cell_size: float = parameter(0.5, 'coverage cell edge (m), about the robot size', 0.05, 5.0)
     map_rows: int = parameter(40, 'coverage map rows (along odom y)', 1, 4000)
     map_cols: int = parameter(40, 'coverage map columns (along odom x)', 1, 4000)
@@ -105,8 +108,8 @@ class PlannerNode(Node):
         p = self.params = declare_parameters(self, PlannerParameters)
         model = Path(p.model_path) if p.model_path else None
         # A missing, corrupt or incompatible model stops the node here, naming the file.
-        policy = DqnPolicy(model, 'ccpp', safety=True)
-        self.model_path = policy.model_path
+        policy = make_policy('dqn-rollout' if p.lookahead else 'dqn+safety', model=model)
+        self.model_path = getattr(policy, 'own', policy).model_path
         coverage_map = CoverageMap(p.map_rows, p.map_cols, p.cell_size, p.map_origin_x,
                                    p.map_origin_y, p.clear_after)
         self.planner = CoveragePlanner(coverage_map, policy, p.budget)

@@ -3,6 +3,7 @@ planner_node:
     budget: 150  # movement budget of a run, in moves (cell steps)
     autostart: false  # start covering without waiting for start_coverage
     model_path: ''  # TorchScript policy; empty: the shipped ccpp model
+    lookahead: false  # decide by one step of rollout over the network (dqn-rollout): fewer moves per cell on small areas, tens of ms a decision on 10 x 10 cells, more on larger maps
     cell_size: 0.5  # coverage cell edge (m), about the robot size
     map_rows: 40  # coverage map rows (along odom y)
     map_cols: 40  # coverage map columns (along odom x)

@@ -66,12 +66,13 @@ def no_target_is_a_known_obstacle(node):
     return check
 
 
-def test_shipped_model_covers_a_small_grid_world_without_entering_an_obstacle(ros):
+@pytest.mark.parametrize('lookahead', [False, True])
+def test_shipped_model_covers_a_small_grid_world_without_entering_an_obstacle(ros, lookahead):
     obstacles = np.zeros((6, 6), dtype=bool)
     obstacles[2, 2:4] = True
     obstacles[4, 0] = True
     world = GridWorld(ros, obstacles, start=(0, 0))
-    node = planner(ros, autostart=True)
+    node = planner(ros, autostart=True, lookahead=lookahead)
     assert run(ros, world, node, until=lambda: node.planner.state == 3,
                check=no_target_is_a_known_obstacle(node), limit=90.0), node.planner.reason
     counts = node.planner.map.counts(node.planner.robot)
