@@ -128,7 +128,8 @@ def parse_arguments(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser.add_argument('--model', type=Path, help='TorchScript model for the dqn policies')
     parser.add_argument('--jobs', type=int, default=1,
                         help='processes that play episodes side by side (default 1; the '
-                             'rollout planners take seconds a game)')
+                             'rollout planners take seconds a game). Deterministic policies give '
+                             'the same paths with any split; random draws anew per share')
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error('--jobs must be at least 1')
