@@ -42,7 +42,7 @@ class Policy:
     @classmethod
     def act_together(cls, policies: Sequence['Policy'], known: np.ndarray, robots: np.ndarray,
                      budget_left: np.ndarray) -> np.ndarray:
-        """Return one action per game, `policies[i]` deciding game i (all of this class).
+        """Return one action per game, `policies[i]` deciding game i.
 
         The default asks each in turn; a policy whose decisions batch well (a network) overrides
         it.
@@ -310,19 +310,13 @@ class GreedyFrontierPolicy(Policy):
 def play_out(games: CoverageGames, policies: List[Policy]) -> None:
     """Step every game of `games` with its own policy (`policies[game]`) until all are over."""
     kind = type(policies[0])
-    together = all(type(policy) is kind for policy in policies)
+    # Policies of one class decide together (a network batches its forward passes).
+    decide = kind.act_together if all(type(p) is kind for p in policies) else Policy.act_together
     while not games.done.all():
         actions = np.zeros(games.batch, dtype=np.int64)
         live = np.flatnonzero(~games.done)
-        if together:
-            actions[live] = kind.act_together([policies[game] for game in live],
-                                              games.known[live], games.robot[live],
-                                              games.budget_left[live])
-        else:
-            for game in live:
-                actions[game] = Policy.act_together([policies[game]], games.known[[game]],
-                                                    games.robot[[game]],
-                                                    games.budget_left[[game]])[0]
+        actions[live] = decide([policies[game] for game in live], games.known[live],
+                               games.robot[live], games.budget_left[live])
         games.step(actions)
 
 
