@@ -46,7 +46,7 @@ class RolloutTeacher(Policy):
             games.known[action][visited] = VISITED
             games.covered[action] = int(visited.sum())
             self.base[action].reset(games.known[action], robot, budget_left)
-            self.base[action].heading = action
+            self.base[action].moved(action)  # its first move is the one under test
         games.step(np.arange(4))
         play_out(games, self.base)
         score = games.covered - self.move_cost * games.moves
