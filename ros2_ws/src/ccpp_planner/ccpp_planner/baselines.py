@@ -343,15 +343,17 @@ class RolloutPlanner(Policy):
     def reset(self, known, robot, budget_left):
         self.own.reset(known, robot, budget_left)
 
-    def act(self, known, robot, budget_left):
-        own = self.own.act(known, robot, budget_left)
+    def move_scores(self, known: np.ndarray, robot: Cell, budget_left: int) -> np.ndarray:
+        """Return each move's rollout score: cells covered minus `move_cost` per move.
+
+        NaN for a move onto a known obstacle or off the map. The scores are what `act` ranks;
+        training uses them as labels of the moves that are best (ccpp_planner.dagger).
+        """
         rows, cols = known.shape
         if self.games is None or (self.games.rows, self.games.cols) != (rows, cols):
             self.games = CoverageGames(4, rows, cols, self.radius)
         games, belief = self.games, known == OBSTACLE
         moves = np.flatnonzero(~blocked_moves(known, robot)).tolist()
-        if len(moves) < 2:
-            return own
         for action in range(4):
             games.reset_game(action, belief, robot, budget_left if action in moves else 0, known)
         games.step(np.arange(4))
@@ -361,7 +363,16 @@ class RolloutPlanner(Policy):
                                         int(games.budget_left[action]))
             self.rollouts[action].moved(action)
         play_out(games, self.rollouts)
-        score = games.covered - self.move_cost * games.moves
+        scores = np.full(4, np.nan)
+        scores[moves] = (games.covered - self.move_cost * games.moves)[moves]
+        return scores
+
+    def act(self, known, robot, budget_left):
+        own = self.own.act(known, robot, budget_left)
+        moves = np.flatnonzero(~blocked_moves(known, robot)).tolist()
+        if len(moves) < 2:
+            return own
+        score = self.move_scores(known, robot, budget_left)
         best = max(moves, key=lambda action: score[action])
         if own in moves and score[own] >= score[best]:
             return own

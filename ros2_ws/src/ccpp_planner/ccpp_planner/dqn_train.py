@@ -107,6 +107,24 @@ class TrainConfig:
     init_weights: str = ''
     ('Network weights to start from (fine-tuning): the best_network.pt of a run of this preset. '
      'Empty: fresh weights.')
+    dagger_rounds: int = 0
+    ('DAgger rounds after the DQN training (ccpp_planner.dagger): the network plays, '
+     '`dagger_labeller` scores every move it could make, the network is fine-tuned on all labels '
+     'so far. 0: none.')
+    dagger_labeller: str = 'warnsdorff-rollout'
+    'Rollout planner (known map only) that scores the moves in the states the network meets.'
+    dagger_games: int = 1600
+    'Thesis games the network plays in each DAgger round (about 90 labelled states each).'
+    dagger_explore: float = 0.05
+    "Chance of a random unblocked move instead of the network's while a DAgger round plays."
+    dagger_epochs: int = 10
+    'Passes over all labels so far in each DAgger round.'
+    dagger_learning_rate: float = 1e-4
+    'Adam learning rate of the DAgger fine-tuning.'
+    dagger_margin: float = 0.2
+    'Large-margin loss of DAgger: a best move must beat every worse move by this much.'
+    dagger_jobs: int = 1
+    'Processes that label (the labels are the same for any number).'
 
 
 PRESETS = {
@@ -373,14 +391,14 @@ def train(config: TrainConfig, resume: bool = False, runs: Path = Path('runs')) 
                    else EgocentricObservation(config.window_radius))
     spec = observation.spec
     network = make_network(spec)
-    if config.init_weights and not resume:
+    checkpoint = run_dir / 'checkpoint.pt'
+    if config.init_weights and not (resume and checkpoint.is_file()):
         network.load_state_dict(initial_weights(Path(config.init_weights), network))
     target = make_network(spec)
     target.load_state_dict(network.state_dict())
     optimizer = torch.optim.Adam(network.parameters(), lr=config.learning_rate)
     memory = ReplayMemory(config.buffer_size, spec)
     step, episodes_done, best = 0, 0, -1.0
-    checkpoint = run_dir / 'checkpoint.pt'
     if resume and checkpoint.is_file():
         state = torch.load(checkpoint, weights_only=False)
         network.load_state_dict(state['network'])
@@ -501,12 +519,84 @@ def train(config: TrainConfig, resume: bool = False, runs: Path = Path('runs')) 
     plot_learning_curve(progress_csv, run_dir / 'learning_curve.png')
     if (run_dir / 'best_network.pt').is_file():
         network.load_state_dict(torch.load(run_dir / 'best_network.pt'))
+    if config.dagger_rounds:
+        run_dagger(network, spec, config, run_dir, resume)
     final = evaluate(network, spec, config)
     return export_policy(network, spec, run_dir / 'policy.pt', {
         'preset': config.preset, 'training': asdict(config), 'git_revision': git_revision(),
         'evaluation': {'held_out_thesis_maps': config.eval_maps, 'seed': 1_000_000,
                        'coverage_mean': final}, 'steps': step,
         'training_seconds': time.time() - began})
+
+
+def evaluate_with_safety(model: Path, config: TrainConfig) -> dict:
+    """Return the benchmark figures of dqn+safety with `model` on the held-out selection maps."""
+    from ccpp_planner.dqn_policy import DqnPolicy
+    from ccpp_planner.evaluation import play, summarise
+    policy = DqnPolicy(model, safety=True)
+    episodes = thesis_episodes(config.eval_maps, 1_000_000, config.map_size)
+    return summarise([play(policy, episode, config.radius) for episode in episodes])
+
+
+def run_dagger(network: nn.Module, spec: ObservationSpec, config: TrainConfig, run_dir: Path,
+               resume: bool = False) -> None:
+    """Fine-tune `network` in place by `config.dagger_rounds` rounds of DAgger.
+
+    Each round's labels (dagger/labels-K.npz) and network (dagger/network-K.pt) are saved as it
+    ends, so that --resume goes on from the last finished round; a run without --resume starts
+    the rounds afresh. Each round's figures go to dagger.csv: labels so far, agreement with the
+    labeller on the round's new labels before and after fine-tuning, the last epoch's loss, and
+    dqn+safety on the selection maps.
+    """
+    import shutil
+    from ccpp_planner import dagger
+    if spec.preset != 'ccpp':
+        raise ValueError('DAgger rounds need the ccpp preset (maps of any size, one spec)')
+    folder = run_dir / 'dagger'
+    log_path = run_dir / 'dagger.csv'
+    if not resume:
+        shutil.rmtree(folder, ignore_errors=True)
+        log_path.unlink(missing_ok=True)
+    folder.mkdir(exist_ok=True)
+    if not log_path.is_file():
+        log_path.write_text('round,labels,agreement_before,agreement_after,loss,'
+                            'selection_coverage,selection_moves_per_cell\n')
+    labels = []
+    for round_index in range(config.dagger_rounds):
+        labels_path = folder / f'labels-{round_index}.npz'
+        network_path = folder / f'network-{round_index}.pt'
+        if labels_path.is_file() and network_path.is_file():  # finished before an interruption
+            labels.append(dagger.load_labels(labels_path))
+            network.load_state_dict(torch.load(network_path))
+            tqdm.write(f'DAgger round {round_index}: resumed from {network_path}')
+            continue
+        student = export_policy(network, spec, folder / f'student-{round_index}.pt',
+                                {'preset': spec.preset})
+        began = time.time()
+        # Map seeds 2 000 000 + round: neither the training maps, nor the selection maps
+        # (1 000 000), nor the benchmark's (7).
+        labels.append(dagger.label_round(student, config.dagger_labeller, config.dagger_games,
+                                         2_000_000 + round_index, config.dagger_explore,
+                                         config.dagger_jobs, config.map_size))
+        dagger.save_labels(labels_path, labels[-1])
+        every = tuple(np.concatenate([part[i] for part in labels]) for i in range(3))
+        before = dagger.agreement(network, labels[-1])
+        losses = dagger.fine_tune(network, every, config.dagger_epochs,
+                                  config.dagger_learning_rate, config.dagger_margin,
+                                  seed=config.seed + round_index)
+        torch.save(network.state_dict(), network_path)
+        after = dagger.agreement(network, labels[-1])
+        scored = export_policy(network, spec, folder / f'scored-{round_index}.pt',
+                               {'preset': spec.preset})
+        figures = evaluate_with_safety(scored, config)
+        with log_path.open('a') as log:
+            log.write(f'{round_index},{len(every[2])},{before:.4f},{after:.4f},{losses[-1]:.4f},'
+                      f'{figures["coverage_mean"]:.5f},'
+                      f'{figures["moves_per_cell_at_full"]:.5f}\n')
+        tqdm.write(f'DAgger round {round_index}: {len(labels[-1][2])} new labels in '
+                   f'{time.time() - began:.0f} s, agreement {before:.3f} -> {after:.3f}; '
+                   f'dqn+safety on the selection maps {100 * figures["coverage_mean"]:.2f} %, '
+                   f'{figures["moves_per_cell_at_full"]:.4f} moves per cell')
 
 
 def initial_weights(path: Path, network: nn.Module) -> dict:

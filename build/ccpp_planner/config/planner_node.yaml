@@ -1,0 +1,1 @@
+/work/main/ros2_ws/src/ccpp_planner/config/planner_node.yaml

@@ -1,0 +1,1 @@
+/work/main/build/ccpp_planner/config/planner_node.yaml

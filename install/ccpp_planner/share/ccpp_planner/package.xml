@@ -1,0 +1,1 @@
+/work/main/build/ccpp_planner/package.xml
