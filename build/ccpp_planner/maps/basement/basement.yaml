@@ -1,1 +1,0 @@
-/work/main/ros2_ws/src/ccpp_planner/maps/basement/basement.yaml

@@ -1,1 +1,0 @@
-/work/main/build/ccpp_planner/config/planner_node.yaml

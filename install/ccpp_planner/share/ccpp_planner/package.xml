@@ -1,1 +1,0 @@
-/work/main/build/ccpp_planner/package.xml
