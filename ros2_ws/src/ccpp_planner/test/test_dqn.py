@@ -209,3 +209,14 @@ def test_rollout_over_the_network_covers_every_reachable_cell_without_a_bump():
         episode.budget = 10 * episode.reachable.sum()
         result = play(policy, episode)
         assert result.complete and replay_path(episode, result.path)['bumps'] == 0
+
+
+@pytest.mark.parametrize('name', ['ccpp_dqn.pt', 'ccpp_dqn_dqfd.pt'])
+def test_both_shipped_ccpp_models_load_and_cover_held_out_games_without_a_bump(name):
+    from ccpp_planner.dqn_policy import default_model
+    model = default_model().parent / name
+    assert model.stat().st_size < 5_000_000
+    agent = make_policy('dqn+safety', model=model)
+    results = [play(agent, episode) for episode in thesis_episodes(10, seed=7)]
+    assert all(result.bumps == 0 for result in results)
+    assert np.mean([result.coverage for result in results]) > 0.95
