@@ -381,6 +381,10 @@ def mixed_batch(memory: ReplayMemory, demos: Optional[ReplayMemory], config: Tra
 def train(config: TrainConfig, resume: bool = False, runs: Path = Path('runs')) -> Path:
     """Train, checkpoint, evaluate and export; return the exported policy path."""
     began = time.time()  # training_seconds: demonstrations and pre-training included
+    if config.dagger_rounds and config.preset != 'ccpp':
+        # Refused before training, not after hours of it: the rounds tune the ccpp preset's
+        # network, the one the planner node runs.
+        raise ValueError('--dagger-rounds needs the ccpp preset')
     run_dir = runs / config.run_name
     run_dir.mkdir(parents=True, exist_ok=True)
     seed_everything(config.seed)
@@ -550,8 +554,6 @@ def run_dagger(network: nn.Module, spec: ObservationSpec, config: TrainConfig, r
     """
     import shutil
     from ccpp_planner import dagger
-    if spec.preset != 'ccpp':
-        raise ValueError('DAgger rounds need the ccpp preset (maps of any size, one spec)')
     folder = run_dir / 'dagger'
     log_path = run_dir / 'dagger.csv'
     if not resume:

@@ -1,6 +1,7 @@
 """DAgger: the rollout planner's move scores label the network's own states; training uses them."""
 
 import numpy as np
+import pytest
 import torch
 
 from ccpp_planner.baselines import make_policy
@@ -69,3 +70,9 @@ def test_dagger_rounds_teach_the_labeller_and_resume_after_the_last_finished_rou
     assert [row.split(',')[0] for row in rows] == ['0', '1', '2']
     assert int(rows[2].split(',')[1]) > int(rows[1].split(',')[1])  # labels aggregate
     make_policy('dqn+safety', model=tmp_path / 'g' / 'policy.pt')
+
+
+def test_dagger_rounds_on_the_thesis_preset_are_refused_before_any_training(tmp_path):
+    with pytest.raises(ValueError, match='needs the ccpp preset'):
+        train_main(['--preset', 'thesis', '--runs', str(tmp_path), '--dagger-rounds', '1'])
+    assert not (tmp_path / 'thesis').exists()
