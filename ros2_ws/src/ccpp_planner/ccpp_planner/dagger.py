@@ -58,14 +58,10 @@ def label_games(model: Path, labeller: str, episodes: Sequence[Episode], explore
         student.reset(game.known[0], robot, episode.budget)
         while not game.done[0]:
             known, left = game.known[0], int(game.budget_left[0])
-            planes, features = student.observation.build(known[None], np.array([robot]),
-                                                         np.array([left]))
-            with torch.no_grad():
-                q = student.network(torch.from_numpy(planes).float(),
-                                    torch.from_numpy(features))[0].numpy()
+            planes, features, q = student.observe(known, robot, left)
             action = student.decide(q, known, robot)
-            planes_out.append(planes[0])
-            features_out.append(features[0])
+            planes_out.append(planes)
+            features_out.append(features)
             scores_out.append(scorer.move_scores(known, robot, left).astype(np.float32))
             if rng.random() < explore:
                 allowed = np.flatnonzero(~blocked_moves(known, robot))

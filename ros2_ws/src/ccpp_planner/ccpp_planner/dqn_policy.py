@@ -11,7 +11,7 @@
 
 import copy
 from pathlib import Path
-from typing import List, Optional
+from typing import List, Optional, Tuple
 
 import numpy as np
 import torch
@@ -70,13 +70,18 @@ class DqnPolicy(Policy):
         if hasattr(self.observation, 'set_heading'):
             self.observation.set_heading(0, action)
 
-    def q_values(self, known: np.ndarray, robot: Cell, budget_left: int) -> np.ndarray:
-        """Return the network's four Q-values for one game."""
+    def observe(self, known: np.ndarray, robot: Cell,
+                budget_left: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return one game's observation (planes (C, h, w), features (F,)) and its Q-values."""
         planes, features = self.observation.build(known[None], np.array([robot]),
                                                   np.array([budget_left]))
         with torch.no_grad():
             q = self.network(torch.from_numpy(planes).float(), torch.from_numpy(features))
-        return q[0].numpy()
+        return planes[0], features[0], q[0].numpy()
+
+    def q_values(self, known: np.ndarray, robot: Cell, budget_left: int) -> np.ndarray:
+        """Return the network's four Q-values for one game."""
+        return self.observe(known, robot, budget_left)[2]
 
     @classmethod
     def act_together(cls, policies, known, robots, budget_left):
