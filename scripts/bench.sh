@@ -5,7 +5,7 @@
 # of the time (dqn-rollout about 2 s a game on one core).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-lib=$root/ros2_ws/install/ccpp_planner/lib/ccpp_planner
+lib=$root/ros2_ws/install/ccpp_learning/lib/ccpp_learning
 share=$root/ros2_ws/install/ccpp_planner/share/ccpp_planner
 jobs=${JOBS:-$(nproc)}
 "$lib/ccpp-bench" --maps thesis:1000:7 --out "$root/out/bench-thesis-1000" --jobs "$jobs" \

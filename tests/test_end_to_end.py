@@ -99,7 +99,8 @@ def test_closed_loop_covers_the_garden_and_never_enters_an_obstacle_even_a_dropp
             lambda: statuses[-1].state == CoverageStatus.STATE_DONE, 240.0), statuses[-1]
         final = statuses[-1]
         saved = np.load(tmp_path / 'run.npz')
-        from ccpp_planner.coverage_game import reachable_cells, VISITED
+        from ccpp_planner.game.coverage_game import reachable_cells
+        from ccpp_planner.game.grid import VISITED
         reachable = reachable_cells(world.obstacles, (0, 0))
         covered = ((saved['states'] == VISITED) & reachable).sum() / reachable.sum()
         assert covered >= 0.95, (covered, final.reason)

@@ -89,11 +89,13 @@ def test_installed_executable_starts_a_node_and_exits_cleanly_on_sigint(
 
 # Python imports of the packages and the rosdep key that provides each.
 ROSDEP_KEYS = {
-    'rclpy': 'rclpy', 'rcl_interfaces': 'rclpy', 'builtin_interfaces': 'builtin_interfaces',
+    'rclpy': 'rclpy', 'rcl_interfaces': 'rcl_interfaces',
+    'builtin_interfaces': 'builtin_interfaces',
     'std_msgs': 'std_msgs', 'sensor_msgs': 'sensor_msgs', 'nav_msgs': 'nav_msgs',
     'geometry_msgs': 'geometry_msgs', 'diagnostic_msgs': 'diagnostic_msgs',
     'ccpp_msgs': 'ccpp_msgs', 'ament_index_python': 'ament_index_python',
     'ccpp_perception': 'ccpp_perception', 'ccpp_planner': 'ccpp_planner',
+    'ccpp_common': 'ccpp_common', 'ccpp_learning': 'ccpp_learning',
     'rosgraph_msgs': 'rosgraph_msgs',
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy',
     'yaml': 'python3-yaml', 'PIL': 'python3-pil', 'matplotlib': 'python3-matplotlib',
@@ -104,21 +106,67 @@ ROSDEP_KEYS = {
 }
 
 
-@pytest.mark.parametrize('package', ['ccpp_planner', 'ccpp_perception', 'ccpp_sim'])
-def test_package_xml_declares_every_runtime_import(package):
+PACKAGES = ['ccpp_common', 'ccpp_planner', 'ccpp_learning', 'ccpp_perception', 'ccpp_sim']
+# What runs on the robot; training, benchmarking, plotting and tool libraries stay out of it.
+ROBOT_PACKAGES = ['ccpp_common', 'ccpp_planner', 'ccpp_perception']
+TOOL_ONLY_KEYS = {'python3-matplotlib', 'python3-tqdm', 'python3-gymnasium-pip',
+                  'python3-tensorboard-pip', 'python3-open3d'}
+
+
+def runtime_imports(package: str) -> set:
+    """Return the top-level modules a package imports at run time (its tools/ folder excluded).
+
+    `torch.utils.tensorboard` counts as `tensorboard`: the import needs that package.
+    """
     package_dir = ROOT / 'ros2_ws' / 'src' / package
-    manifest = ElementTree.parse(package_dir / 'package.xml').getroot()
-    declared = {e.text for e in manifest if e.tag in ('depend', 'exec_depend')}
-    stdlib = set(sys.stdlib_module_names) | {package, 'setuptools'}
     imported = set()
     for source in (package_dir / package).rglob('*.py'):
+        if 'tools' in source.relative_to(package_dir / package).parts:
+            continue  # tools (benchmarks, converters) declare their imports as test_depend
         for node in ast.walk(ast.parse(source.read_text())):
             if isinstance(node, ast.Import):
                 imported |= {alias.name.split('.')[0] for alias in node.names}
             elif isinstance(node, ast.ImportFrom) and node.level == 0:
                 imported.add(node.module.split('.')[0])
-    third_party = imported - stdlib
+                if node.module.startswith('torch.utils.tensorboard'):
+                    imported.add('tensorboard')
+    return imported
+
+
+def declared(package: str, tags=('depend', 'exec_depend')) -> set:
+    manifest = ElementTree.parse(ROOT / 'ros2_ws' / 'src' / package / 'package.xml').getroot()
+    return {e.text for e in manifest if e.tag in tags}
+
+
+@pytest.mark.parametrize('package', PACKAGES)
+def test_package_xml_declares_every_runtime_import(package):
+    stdlib = set(sys.stdlib_module_names) | {package, 'setuptools'}
+    third_party = runtime_imports(package) - stdlib
     unknown = third_party - set(ROSDEP_KEYS)
     assert not unknown, f'no rosdep key known for imports {unknown}: add them to ROSDEP_KEYS'
-    missing = {ROSDEP_KEYS[name] for name in third_party} - declared
+    missing = {ROSDEP_KEYS[name] for name in third_party} - declared(package)
     assert not missing, f'{package}/package.xml lacks {missing}'
+
+
+@pytest.mark.parametrize('package', ROBOT_PACKAGES)
+def test_no_robot_package_needs_a_training_plotting_or_tool_library(package):
+    assert not declared(package) & TOOL_ONLY_KEYS
+    tool_modules = {'matplotlib', 'tqdm', 'gymnasium', 'tensorboard', 'open3d'}
+    assert not runtime_imports(package) & tool_modules
+    assert 'ccpp_learning' not in runtime_imports(package), 'the robot never imports learning'
+
+
+def test_the_simulator_node_starts_without_torch():
+    code = ('import sys, ccpp_sim.sim_node, ccpp_perception.perception_node; '
+            'print("torch" in sys.modules)')
+    result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                            timeout=60)
+    assert result.stdout.strip() == 'False', result.stderr
+
+
+def test_the_planner_never_imports_learning():
+    code = ('import sys, ccpp_planner.planner_node; '
+            'print(sorted(m for m in sys.modules if m.startswith("ccpp_learning")))')
+    result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                            timeout=60)
+    assert result.stdout.strip() == '[]', result.stderr

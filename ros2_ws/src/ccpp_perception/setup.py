@@ -23,8 +23,8 @@ setup(
     entry_points={
         'console_scripts': [
             'perception_node = ccpp_perception.perception_node:main',
-            'ccpp-perception-bench = ccpp_perception.bench:main',
-            'ccpp-pcd-to-bag = ccpp_perception.pcd_to_bag:main',
+            'ccpp-perception-bench = ccpp_perception.tools.bench:main',
+            'ccpp-pcd-to-bag = ccpp_perception.tools.pcd_to_bag:main',
         ],
     },
 )

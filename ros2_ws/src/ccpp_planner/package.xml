@@ -4,16 +4,16 @@
   <name>ccpp_planner</name>
   <version>0.1.0</version>
   <description>
-    Coverage planner of ccpp: the dynamic coverage map, the coverage game, classical baselines,
-    DQN training and the TorchScript policy that drives a differential-drive robot cell by cell.
+    Coverage planner of ccpp on the robot: planner_node and its runtime (the coverage map, the
+    coverage run that owns every safety rule, the move controller), the coverage game, the
+    classical and rollout planners and the TorchScript DQN policy.
   </description>
   <maintainer email="ccpp@example.com">ccpp maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>ccpp_common</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
-  <exec_depend>builtin_interfaces</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
@@ -22,10 +22,7 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-pil</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-torch</exec_depend>
-  <exec_depend>python3-gymnasium-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

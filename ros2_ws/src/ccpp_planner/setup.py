@@ -20,16 +20,12 @@ setup(
     zip_safe=True,
     maintainer='ccpp maintainers',
     maintainer_email='ccpp@example.com',
-    description='Coverage planner of ccpp: coverage map, game, baselines, DQN and planner node.',
+    description='Coverage planner of ccpp: the planner node, its runtime, game and policies.',
     license='Apache-2.0',
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'planner_node = ccpp_planner.planner_node:main',
-            'ccpp-bench = ccpp_planner.bench:main',
-            'ccpp-game-speed = ccpp_planner.game_speed:main',
-            'ccpp-train = ccpp_planner.dqn_train:main',
-            'ccpp-policy-latency = ccpp_planner.policy_latency:main',
         ],
     },
 )

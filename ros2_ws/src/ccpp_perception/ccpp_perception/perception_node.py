@@ -8,51 +8,29 @@ nav_msgs/OccupancyGrid stamped with the cloud's stamp. Clouds it cannot use are 
 throttled warning that says why; the node keeps running.
 """
 
-from dataclasses import dataclass, fields
+from dataclasses import replace
+from typing import Set
 
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import OccupancyGrid
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
 
+from ccpp_common.node_main import run_node
+from ccpp_common.ros_parameters import apply_parameter_changes, declare_parameters
 from ccpp_perception.cloud_cdr import read_point_cloud
 from ccpp_perception.cloud_fields import CloudRejected, xyz_view
 from ccpp_perception.messages import occupancy_grid, xyz_cloud
+from ccpp_perception.parameters import PerceptionParameters
 from ccpp_perception.pipeline import CameraMount, ObstacleGridPipeline, PipelineConfig
 
-# name: (default, description, range); every PipelineConfig field and the camera mount.
-PARAMETERS = {
-    'cloud_topic': ('/zed/zed_node/point_cloud/cloud_registered',
-                    'PointCloud2 topic (the ZED ROS 2 wrapper default)', None),
-    'grid_topic': ('perception/occupancy_grid', 'OccupancyGrid output topic', None),
-    'base_frame': ('base_link', 'frame of the output grid (REP-105)', None),
-    'publish_obstacle_points': (False, 'also publish the obstacle points as a PointCloud2', None),
-    'camera_x': (0.25, 'camera position in base_link, x forward (m)', (-5.0, 5.0)),
-    'camera_y': (0.0, 'camera position in base_link, y left (m)', (-5.0, 5.0)),
-    'camera_z': (0.45, 'camera height above the ground plane of base_link (m)', (0.0, 5.0)),
-    'camera_roll': (0.0, 'camera roll in base_link (rad)', (-3.1416, 3.1416)),
-    'camera_pitch': (0.35, 'camera pitch in base_link, positive looks down (rad)',
-                     (-1.5708, 1.5708)),
-    'camera_yaw': (0.0, 'camera yaw in base_link (rad)', (-3.1416, 3.1416)),
-}
-for _spec in fields(PipelineConfig):
-    if _spec.name != 'mount':
-        PARAMETERS[_spec.name] = (_spec.default, _spec.metadata['description'], None)
 
-
-@dataclass
-class PerceptionParameters:
-    """Parameters in force; defaults in config/perception_node.yaml."""
-
-    cloud_topic: str
-    grid_topic: str
-    base_frame: str
-    publish_obstacle_points: bool
-    pipeline: PipelineConfig
+def pipeline_config(params: PerceptionParameters, pipeline: PipelineConfig) -> PipelineConfig:
+    """Return `pipeline` with the camera mounting of `params`."""
+    mount = CameraMount(params.camera_x, params.camera_y, params.camera_z, params.camera_roll,
+                        params.camera_pitch, params.camera_yaw)
+    return replace(pipeline, mount=mount)
 
 
 class PerceptionNode(Node):
@@ -60,27 +38,15 @@ class PerceptionNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('perception_node', **kwargs)
-        values = {}
-        for name, (default, description, limits) in PARAMETERS.items():
-            descriptor = ParameterDescriptor(description=description)
-            if limits and isinstance(default, float):
-                descriptor.floating_point_range = [FloatingPointRange(
-                    from_value=limits[0], to_value=limits[1])]
-            elif limits and isinstance(default, int) and not isinstance(default, bool):
-                descriptor.integer_range = [IntegerRange(from_value=int(limits[0]),
-                                                         to_value=int(limits[1]), step=1)]
-            self.declare_parameter(name, default, descriptor)
-            values[name] = self.get_parameter(name).value
-        mount = CameraMount(*(values[f'camera_{axis}'] for axis in
-                              ('x', 'y', 'z', 'roll', 'pitch', 'yaw')))
-        config = PipelineConfig(mount=mount, **{
-            f.name: type(f.default)(values[f.name]) for f in fields(PipelineConfig)
-            if f.name != 'mount'})
-        self.params = PerceptionParameters(values['cloud_topic'], values['grid_topic'],
-                                           values['base_frame'],
-                                           values['publish_obstacle_points'], config)
+        self.params = declare_parameters(self, PerceptionParameters)
+        config = pipeline_config(self.params, declare_parameters(self, PipelineConfig,
+                                                                 mount=CameraMount()))
         self.pipeline = ObstacleGridPipeline(config)
         self.pipeline.warm_up()
+        apply_parameter_changes(self, PerceptionParameters, lambda: self.params,
+                                self.apply_node_parameters)
+        apply_parameter_changes(self, PipelineConfig, lambda: self.pipeline.config,
+                                self.apply_pipeline_parameters)
         self.clouds_received = 0
         self.clouds_rejected = 0
         grid_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -109,11 +75,22 @@ class PerceptionNode(Node):
             points = points[0]  # unorganized: (N, 3), no pixel stride
         result = self.pipeline.process(points)
         ros_stamp = Time(sec=cloud.stamp_sec, nanosec=cloud.stamp_nanosec)
-        self.grid_publisher.publish(occupancy_grid(result.grid, self.params.pipeline, ros_stamp,
+        self.grid_publisher.publish(occupancy_grid(result.grid, self.pipeline.config, ros_stamp,
                                                    self.params.base_frame))
         if self.points_publisher is not None:
             self.points_publisher.publish(xyz_cloud(result.obstacle_points, ros_stamp,
                                                     self.params.base_frame))
+
+    def apply_node_parameters(self, params: PerceptionParameters, changed: Set[str]) -> None:
+        """Put a new camera mounting in force (topics and frames are read-only)."""
+        self.params = params
+        self.pipeline = ObstacleGridPipeline(pipeline_config(params, self.pipeline.config))
+        self.get_logger().info(f'parameters changed: {", ".join(sorted(changed))}')
+
+    def apply_pipeline_parameters(self, config: PipelineConfig, changed: Set[str]) -> None:
+        """Rebuild the pipeline with the changed settings."""
+        self.pipeline = ObstacleGridPipeline(config)
+        self.get_logger().info(f'parameters changed: {", ".join(sorted(changed))}')
 
     def reject(self, reason: str) -> None:
         self.clouds_rejected += 1
@@ -122,22 +99,7 @@ class PerceptionNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PerceptionNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        if rclpy.ok():
-            raise
-        # SIGINT during start-up (numba may be compiling) shut rclpy down under the constructor:
-        # its next rclpy call fails. That is a requested stop, not an error.
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(PerceptionNode, 'perception_node', args)
 
 
 if __name__ == '__main__':

@@ -25,16 +25,12 @@ from typing import Dict, Optional, Tuple
 
 import numpy as np
 
+from ccpp_common.parameters import parameter
 from ccpp_perception.voxels import (count_inliers, crop_packed_points, crop_points,
                                     lattice_mean_neighbour_distance, mean_neighbour_distance,
                                     release, voxel_centroids)
 
 OBSTACLE, GROUND, UNSEEN = 100, 0, -1
-
-
-def setting(default, description: str):
-    """Declare a pipeline setting with the description the node's parameter carries."""
-    return field(default=default, metadata={'description': description})
 
 
 @dataclass
@@ -72,32 +68,32 @@ class PipelineConfig:
     """Parameters of the cloud-to-grid pipeline (metres unless said otherwise)."""
 
     mount: CameraMount = field(default_factory=CameraMount)
-    min_range: float = setting(0.3, 'Points nearer to the camera than this are dropped.')
-    max_range: float = setting(8.0, 'Points farther from the camera than this are dropped.')
-    pixel_stride: int = setting(
+    min_range: float = parameter(0.3, 'Points nearer to the camera than this are dropped.')
+    max_range: float = parameter(8.0, 'Points farther from the camera than this are dropped.')
+    pixel_stride: int = parameter(
         1, 'Keep every n-th row and column of an organized cloud (1 keeps all).')
-    voxel_size: float = setting(0.05, 'Edge of the voxel grid cells.')
-    outlier_neighbours: int = setting(
+    voxel_size: float = parameter(0.05, 'Edge of the voxel grid cells.')
+    outlier_neighbours: int = parameter(
         8, 'k of the statistical outlier removal (neighbours per point).')
-    outlier_std_ratio: float = setting(
+    outlier_std_ratio: float = parameter(
         1.0, 'A point is an outlier when its mean neighbour distance exceeds mean + ratio x std.')
-    ground_threshold: float = setting(0.04, 'RANSAC inlier distance to the ground plane.')
-    ground_max_tilt: float = setting(
+    ground_threshold: float = parameter(0.04, 'RANSAC inlier distance to the ground plane.')
+    ground_max_tilt: float = parameter(
         0.35, 'Largest angle (rad) between the ground normal and base_link z.')
-    ground_search_height: float = setting(
+    ground_search_height: float = parameter(
         0.25, 'Only points within this height of the mounting ground plane are ground candidates.')
-    ground_min_voxels: int = setting(
+    ground_min_voxels: int = parameter(
         150, 'Fewer ground inliers than this: use the mounting ground plane (z = 0 in base_link).')
-    ransac_iterations: int = setting(64, 'Plane hypotheses tried by RANSAC.')
-    ground_tolerance: float = setting(0.05,
-                                      'Points within this height of the ground plane are ground.')
-    obstacle_min_height: float = setting(
+    ransac_iterations: int = parameter(64, 'Plane hypotheses tried by RANSAC.')
+    ground_tolerance: float = parameter(
+        0.05, 'Points within this height of the ground plane are ground.')
+    obstacle_min_height: float = parameter(
         0.08, 'Points higher than this above the ground (and not above max) are obstacles.')
-    obstacle_max_height: float = setting(
+    obstacle_max_height: float = parameter(
         0.6, 'The robot height: points above it do not block the robot.')
-    grid_resolution: float = setting(0.1, 'Edge of an occupancy grid cell.')
-    grid_size: float = setting(8.0, 'Side of the square grid, centred on base_link.')
-    seed: int = setting(0, 'Seed of the RANSAC sampler (repeatable grids).')
+    grid_resolution: float = parameter(0.1, 'Edge of an occupancy grid cell.')
+    grid_size: float = parameter(8.0, 'Side of the square grid, centred on base_link.')
+    seed: int = parameter(0, 'Seed of the RANSAC sampler (repeatable grids).')
 
 
 def crop_box(config: 'PipelineConfig') -> Tuple[np.ndarray, np.ndarray]:

@@ -12,12 +12,12 @@ from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import PointCloud2, PointField
 
-from ccpp_perception.bench import TABLE_CONFIG
 from ccpp_perception.cloud_fields import xyz_view
 from ccpp_perception.messages import grid_array, zed_cloud
-from ccpp_perception.pcd_to_bag import optical_to_rep103, ZED_TOPIC
 from ccpp_perception.perception_node import PerceptionNode
 from ccpp_perception.pipeline import GROUND, OBSTACLE, ObstacleGridPipeline
+from ccpp_perception.tools.bench import TABLE_CONFIG
+from ccpp_perception.tools.pcd_to_bag import optical_to_rep103, ZED_TOPIC
 
 ROOT = Path(__file__).resolve().parents[4]
 BAG = ROOT / 'bags' / 'table_mug'

@@ -150,7 +150,7 @@ def test_outlier_statistic_uses_the_exact_k_nearest_neighbours(scene):
 
 
 def test_grid_equals_the_open3d_reference_on_a_box_scene_with_outliers():
-    from ccpp_perception.reference import reference_grid
+    from ccpp_perception.tools.reference import reference_grid
     config = level_camera()
     rng = np.random.default_rng(8)
     points = np.concatenate([ground_patch(step=0.02), box_points(2.0, 2.4, -0.3, 0.1, 0.4),

@@ -22,8 +22,10 @@ class GridWorld:
         self.obstacles = np.asarray(obstacles, dtype=bool)
         self.cell_size = cell_size
         self.dt = 1.0 / control_rate
+        # The axes of ccpp_planner.game.grid: row 0 is the +y edge of the world.
+        self.rows = self.obstacles.shape[0]
         self.x = (start[1] + 0.5) * cell_size
-        self.y = (start[0] + 0.5) * cell_size
+        self.y = (self.rows - start[0] - 0.5) * cell_size
         self.yaw = 0.0
         self.node = ros.node('grid_world')
         self.odom_publisher = self.node.create_publisher(Odometry, '/odom', 50)
@@ -38,7 +40,8 @@ class GridWorld:
         self.cells_entered = set()
 
     def robot_cell(self):
-        return (math.floor(self.y / self.cell_size), math.floor(self.x / self.cell_size))
+        return (self.rows - 1 - math.floor(self.y / self.cell_size),
+                math.floor(self.x / self.cell_size))
 
     def on_twist(self, twist: Twist) -> None:
         self.commands.append((twist.linear.x, twist.angular.z))
@@ -69,7 +72,7 @@ class GridWorld:
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         wx, wy = self.x + c * lx - s * ly, self.y + s * lx + c * ly
         cols = np.floor(wx / self.cell_size).astype(int)
-        rows = np.floor(wy / self.cell_size).astype(int)
+        rows = self.rows - 1 - np.floor(wy / self.cell_size).astype(int)
         rows_n, cols_n = self.obstacles.shape
         inside = (rows >= 0) & (rows < rows_n) & (cols >= 0) & (cols < cols_n)
         data = np.full((n, n), -1, dtype=np.int8)

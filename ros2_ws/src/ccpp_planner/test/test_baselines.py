@@ -3,9 +3,11 @@
 import numpy as np
 import pytest
 
-from ccpp_planner.baselines import CLASSICAL_POLICIES, make_policy
-from ccpp_planner.evaluation import play, replay_path
-from ccpp_planner.maps import Episode, garden_episodes, thesis_episodes
+from ccpp_planner.game.coverage_game import replay_path
+from ccpp_planner.game.grid import neighbour
+from ccpp_planner.game.maps import Episode, garden_episodes, thesis_episodes
+from ccpp_planner.policies.play import play_episode
+from ccpp_planner.policies.registry import CLASSICAL_POLICIES, make_policy
 
 
 @pytest.mark.parametrize('name', ['spiral-bt', 'boustrophedon-bt', 'greedy', 'warnsdorff-bt'])
@@ -13,7 +15,7 @@ def test_backtracking_planners_cover_every_reachable_cell_given_enough_budget(na
     policy = make_policy(name)
     for episode in thesis_episodes(30, seed=2) + garden_episodes(2, seed=4, size=24):
         episode.budget = 10 * episode.reachable.sum()
-        result = play(policy, episode)
+        result = play_episode(policy, episode)
         assert result.complete, f'{name} left cells on {episode.map_id}'
         assert result.bumps == 0
 
@@ -22,7 +24,7 @@ def test_rollout_planner_covers_every_reachable_cell_and_never_enters_a_known_ob
     policy = make_policy('warnsdorff-rollout')
     for episode in thesis_episodes(8, seed=2):
         episode.budget = 10 * episode.reachable.sum()
-        result = play(policy, episode)
+        result = play_episode(policy, episode)
         assert result.complete and result.bumps == 0
 
 
@@ -30,8 +32,8 @@ def test_rollout_planner_finishes_sooner_than_its_base_where_the_base_leaves_a_c
     # A held-out selection map where warnsdorff-bt needs 91 moves for 85 cells and comes back
     # for a cell it passed; the rollouts on the known map see that before moving on.
     episode = thesis_episodes(2, seed=1_000_000)[1]
-    base = play(make_policy('warnsdorff-bt'), episode)
-    rollout = play(make_policy('warnsdorff-rollout'), episode)
+    base = play_episode(make_policy('warnsdorff-bt'), episode)
+    rollout = play_episode(make_policy('warnsdorff-rollout'), episode)
     assert base.complete and rollout.complete
     assert rollout.moves < base.moves and rollout.revisits < base.revisits
 
@@ -39,7 +41,7 @@ def test_rollout_planner_finishes_sooner_than_its_base_where_the_base_leaves_a_c
 def test_greedy_walks_around_a_wall_it_discovers():
     obstacles = np.zeros((7, 7), dtype=bool)
     obstacles[3, :6] = True
-    result = play(make_policy('greedy'), Episode('wall', obstacles, (0, 0), 200))
+    result = play_episode(make_policy('greedy'), Episode('wall', obstacles, (0, 0), 200))
     assert result.complete and replay_path(Episode('wall', obstacles, (0, 0), 200),
                                            result.path)['covered'] == 43
 
@@ -47,7 +49,7 @@ def test_greedy_walks_around_a_wall_it_discovers():
 @pytest.mark.parametrize('name', CLASSICAL_POLICIES)
 def test_every_classical_path_is_legal(name):
     for episode in thesis_episodes(10, seed=9):
-        result = play(make_policy(name, seed=1), episode)
+        result = play_episode(make_policy(name, seed=1), episode)
         derived = replay_path(episode, result.path)
         assert derived == {'moves': result.moves, 'covered': result.covered,
                            'revisits': result.revisits, 'bumps': result.bumps}
@@ -58,8 +60,8 @@ def test_warnsdorff_visits_a_dead_end_cell_first_where_the_spiral_drives_on():
     obstacles = np.zeros((4, 4), dtype=bool)
     obstacles[2, 0] = obstacles[1, 1] = True
     episode = Episode('pocket', obstacles, (0, 0), 100)
-    warnsdorff = play(make_policy('warnsdorff-bt'), episode)
-    spiral = play(make_policy('spiral-bt'), episode)
+    warnsdorff = play_episode(make_policy('warnsdorff-bt'), episode)
+    spiral = play_episode(make_policy('spiral-bt'), episode)
     assert warnsdorff.path[1] == (1, 0) and spiral.path[1] == (0, 1)
     assert warnsdorff.complete and warnsdorff.revisits < spiral.revisits
 
@@ -78,5 +80,5 @@ def test_a_backtracking_planner_moved_off_its_route_replans_from_where_it_is(nam
     policy.act(known, (0, 0), 100)
     assert policy.route, 'stuck, it planned a route to the far cell'
     action = policy.act(known, (2, 2), 99)  # a safety layer moved the robot elsewhere
-    assert 0 <= action < 4
-    assert abs(policy.route[0][0] - 2) + abs(policy.route[0][1] - 2) == 1
+    assert policy.route[-1] == (5, 5) and len(policy.route) == 6, 'a shortest path from (2, 2)'
+    assert neighbour((2, 2), action) == policy.route[0], 'the move follows the new route'

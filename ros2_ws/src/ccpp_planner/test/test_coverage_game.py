@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from ccpp_planner.coverage_game import (CoverageGames, DOWN, FREE, LEFT, OBSTACLE, reachable_cells,
-                                        RewardConfig, RIGHT, UNKNOWN, UP, VISITED)
+from ccpp_planner.game.coverage_game import CoverageGames, reachable_cells, RewardConfig
+from ccpp_planner.game.grid import DOWN, FREE, LEFT, OBSTACLE, RIGHT, UNKNOWN, UP, VISITED
 
 
 def single_game(obstacles, start, budget=50, radius=2):

@@ -4,8 +4,9 @@ import math
 
 import numpy as np
 
-from ccpp_planner.coverage_game import FREE, OBSTACLE, UNKNOWN, VISITED
-from ccpp_planner.coverage_map import CoverageMap, Pose2D
+from ccpp_planner.game.grid import (ACTION_DIRECTIONS, ACTIONS, DOWN, FREE, LEFT, neighbour,
+                                    OBSTACLE, RIGHT, to_occupancy_rows, UNKNOWN, UP, VISITED)
+from ccpp_planner.runtime.coverage_map import CoverageMap, Pose2D
 
 
 def robot_grid(value_ahead, ahead=(0.3, 0.7), size=30, resolution=0.1):
@@ -18,8 +19,12 @@ def robot_grid(value_ahead, ahead=(0.3, 0.7), size=30, resolution=0.1):
     return grid, resolution, (-size * resolution / 2, -size * resolution / 2)
 
 
-def test_an_obstacle_ahead_lands_in_the_cell_ahead_for_any_heading():
-    for yaw, cell in ((0.0, (2, 3)), (math.pi / 2, (3, 2)), (math.pi, (2, 1))):
+def test_an_obstacle_ahead_lands_in_the_cell_of_the_move_towards_that_heading():
+    # Facing +x the cell ahead is `right` of the robot's cell, facing +y it is `up`, facing -x
+    # `left`: the game's moves mean the same directions on the robot (ccpp_planner.game.grid).
+    robot = (2, 2)
+    for yaw, move in ((0.0, RIGHT), (math.pi / 2, UP), (math.pi, LEFT), (-math.pi / 2, DOWN)):
+        cell = neighbour(robot, move)
         cmap = CoverageMap(5, 5, 0.5, 0.0, 0.0)
         grid, resolution, origin = robot_grid(100)
         cmap.fuse_grid(grid, resolution, origin, Pose2D(1.25, 1.25, yaw))
@@ -76,3 +81,32 @@ def test_one_stray_obstacle_point_in_a_sliver_seen_at_the_edge_does_not_block_a_
         grid[13:13 + stray, 17] = 100
         cmap.fuse_grid(grid, 0.1, (-1.5, -1.5), Pose2D(1.25, 1.25, 0.0))
         assert (cmap.states[2, 3] == OBSTACLE) == blocked, (stray, cmap.states)
+
+
+def test_each_move_of_the_game_goes_the_same_way_in_odom():
+    cmap = CoverageMap(6, 8, 0.5, -1.0, 2.0)
+    robot = (3, 4)
+    x, y = cmap.centre_of(robot)
+    assert cmap.cell_of(x, y) == robot
+    for action, name in enumerate(ACTIONS):
+        nx, ny = cmap.centre_of(neighbour(robot, action))
+        direction = np.array([nx - x, ny - y]) / cmap.cell_size
+        assert direction.tolist() == ACTION_DIRECTIONS[action].tolist(), name
+    # Row 0 is the +y edge; the lower-left corner is the origin, as in an OccupancyGrid.
+    assert cmap.cell_of(-1.0 + 0.01, 2.0 + 0.01) == (5, 0)
+    assert cmap.cell_of(-1.0 + 0.01, 2.0 + 6 * 0.5 - 0.01) == (0, 0)
+    marked = np.zeros((6, 8), dtype=bool)
+    marked[5, 0] = True
+    assert to_occupancy_rows(marked)[0, 0]  # OccupancyGrid row 0 is the lowest y
+
+
+def test_a_prior_map_bounds_the_area_to_its_free_cells():
+    cmap = CoverageMap(4, 4, 0.5, 0.0, 0.0)
+    prior = np.full((20, 20), 100, dtype=np.int8)  # 0.1 m cells, OccupancyGrid row order
+    prior[:10, :10] = 0  # free: x and y in [0, 1) m, the lower-left 2 x 2 cells
+    cmap.states[:] = FREE
+    cmap.bound_by(cmap.allowed_by_prior(prior, 0.1, (0.0, 0.0)))
+    expected = np.full((4, 4), OBSTACLE)
+    expected[2:, :2] = FREE
+    assert (cmap.states == expected).all()
+    assert cmap.outside.sum() == 12

@@ -6,8 +6,8 @@ import numpy as np
 from PIL import Image
 import pytest
 
-from ccpp_planner.maps import (garden_episodes, load_map_server_map, load_scenarios,
-                               parse_map_spec, resample_to_cells, thesis_episodes)
+from ccpp_planner.game.maps import (garden_episodes, load_map_server_map, load_scenarios,
+                                    parse_map_spec, resample_to_cells, thesis_episodes)
 
 PACKAGE = Path(__file__).resolve().parents[1]
 

@@ -11,9 +11,10 @@ import pytest
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from ccpp_planner.coverage_game import OBSTACLE
-from ccpp_planner.dqn_model import PolicyFileError
+from ccpp_planner.dqn.policy_file import PolicyFileError
+from ccpp_planner.game.grid import OBSTACLE
 from ccpp_planner.planner_node import PlannerNode
+from ccpp_planner.runtime.coverage_run import RunState
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from grid_world import GridWorld  # noqa: E402, I100, I202  the test folder's helper
@@ -60,9 +61,9 @@ def run(ros, world, node, seconds=None, until=None, check=None, limit=60.0):
 
 def no_target_is_a_known_obstacle(node):
     def check():
-        if node.target is not None:
-            assert node.planner.map.states[node.target] != OBSTACLE, \
-                f'move into known obstacle {node.target}'
+        if node.run.target is not None:
+            assert node.run.map.states[node.run.target] != OBSTACLE, \
+                f'move into known obstacle {node.run.target}'
     return check
 
 
@@ -73,13 +74,13 @@ def test_shipped_model_covers_a_small_grid_world_without_entering_an_obstacle(ro
     obstacles[4, 0] = True
     world = GridWorld(ros, obstacles, start=(0, 0))
     node = planner(ros, autostart=True, lookahead=lookahead)
-    assert run(ros, world, node, until=lambda: node.planner.state == 3,
-               check=no_target_is_a_known_obstacle(node), limit=90.0), node.planner.reason
-    counts = node.planner.map.counts(node.planner.robot)
-    assert node.planner.reason == 'complete'
+    assert run(ros, world, node, until=lambda: node.run.state == RunState.DONE,
+               check=no_target_is_a_known_obstacle(node), limit=90.0), node.run.reason
+    counts = node.run.map.counts(node.run.robot)
+    assert node.run.reason == 'complete'
     assert counts['covered_cells'] == 33 == counts['reachable_known_cells']
     assert not any(obstacles[cell] for cell in world.cells_entered)
-    assert not any(obstacles[cell] for cell in node.planner.counters.path)
+    assert not any(obstacles[cell] for cell in node.run.counters.path)
 
 
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -93,30 +94,27 @@ def test_a_known_obstacle_is_never_the_target_of_a_move(seed):
     try:
         world = GridWorld(ros, obstacles, start=(0, 0))
         node = planner(ros, rows=5, cols=5, autostart=True, budget=12)
-        run(ros, world, node, until=lambda: node.planner.state == 3,
-            check=no_target_is_a_known_obstacle(node), limit=25.0)
+        assert run(ros, world, node, until=lambda: node.run.state == RunState.DONE,
+                   check=no_target_is_a_known_obstacle(node), limit=25.0), node.run.reason
         assert not any(obstacles[cell] for cell in world.cells_entered)
     finally:
         ros.close()
 
 
-def test_stale_odometry_stops_the_robot_within_the_timeout_and_fresh_data_resumes(ros):
-    import time
+def test_stale_odometry_stops_the_robot_and_fresh_data_resumes(ros):
+    # The timeout itself is checked to the tick with a given clock in test_coverage_run.py.
     world = GridWorld(ros, np.zeros((6, 6), dtype=bool), start=(0, 0))
     node = planner(ros, autostart=True)
     assert run(ros, world, node, until=lambda: any(v for v, _ in world.commands[-1:]))
     world.publishing_odometry = False
-    silenced = time.monotonic()
-    assert run(ros, world, node, until=lambda: node.planner.state == 4, limit=3.0)
-    stopped_after = time.monotonic() - silenced
-    assert stopped_after <= 0.5 + 0.2
-    assert 'odometry stale' in node.planner.reason
+    assert run(ros, world, node, until=lambda: node.run.state == RunState.STOPPED, limit=3.0)
+    assert 'odometry stale' in node.run.reason
     assert ros.spin_until(lambda: world.commands[-1] == (0.0, 0.0), 1.0)
     moving_commands = len(world.commands)
     run(ros, world, node, seconds=0.3)
     assert all(c == (0.0, 0.0) for c in world.commands[moving_commands:])
     world.publishing_odometry = True
-    assert run(ros, world, node, until=lambda: node.planner.state == 1, limit=3.0)
+    assert run(ros, world, node, until=lambda: node.run.state == RunState.COVERING, limit=3.0)
 
 
 def test_stale_perception_stops_the_robot(ros):
@@ -124,8 +122,8 @@ def test_stale_perception_stops_the_robot(ros):
     node = planner(ros, autostart=True)
     run(ros, world, node, seconds=0.3)
     world.publishing_grids = False
-    assert run(ros, world, node, until=lambda: node.planner.state == 4, limit=3.0)
-    assert 'perception stale' in node.planner.reason
+    assert run(ros, world, node, until=lambda: node.run.state == RunState.STOPPED, limit=3.0)
+    assert 'perception stale' in node.run.reason
     assert ros.spin_until(lambda: world.commands[-1] == (0.0, 0.0), 1.0)
 
 
@@ -135,31 +133,30 @@ def test_a_restarted_node_resumes_the_saved_map_path_and_counters(ros, tmp_path)
     obstacles[3, 3] = True
     world = GridWorld(ros, obstacles, start=(0, 0))
     node = planner(ros, autostart=True, state_file=str(state_file))
-    assert run(ros, world, node, until=lambda: node.planner.counters.moves_made >= 5)
-    node.target = None
-    saved_states = node.planner.map.states.copy()
-    saved_path = list(node.planner.counters.path)
-    saved_moves = node.planner.counters.moves_made
+    assert run(ros, world, node, until=lambda: node.run.counters.moves_made >= 5)
+    saved_states = node.run.map.states.copy()
+    saved_path = list(node.run.counters.path)
+    saved_moves = node.run.counters.moves_made
     ros.executor.remove_node(node)
     ros.nodes.remove(node)
     node.destroy_node()  # saves on shutdown
     assert state_file.is_file()
     again = planner(ros, state_file=str(state_file), resume=True)
-    assert (again.planner.map.states == saved_states).all()
-    assert again.planner.counters.path == saved_path
-    assert again.planner.counters.moves_made == saved_moves
-    assert again.planner.state == 2  # resumed runs wait, paused, for a resume request
+    assert (again.run.map.states == saved_states).all()
+    assert again.run.counters.path == saved_path
+    assert again.run.counters.moves_made == saved_moves
+    assert again.run.state == RunState.PAUSED  # resumed runs wait, paused, for a resume request
 
 
 def test_an_obstacle_appearing_in_the_target_cell_stops_the_move(ros):
     world = GridWorld(ros, np.zeros((6, 6), dtype=bool), start=(0, 0))
     node = planner(ros, autostart=True)
-    assert run(ros, world, node, until=lambda: node.target is not None and any(
+    assert run(ros, world, node, until=lambda: node.run.target is not None and any(
         v > 0 for v, _ in world.commands[-1:]))
-    target = node.target
+    target = node.run.target
     world.obstacles[target] = True
-    assert run(ros, world, node, until=lambda: node.target != target, limit=3.0)
-    assert node.planner.map.states[target] == OBSTACLE
+    assert run(ros, world, node, until=lambda: node.run.target != target, limit=3.0)
+    assert node.run.map.states[target] == OBSTACLE
     run(ros, world, node, seconds=1.0, check=no_target_is_a_known_obstacle(node))
     assert target not in world.cells_entered
 
@@ -171,20 +168,20 @@ def test_services_start_pause_resume_and_reset_the_run(ros):
     ros.node('status_listener').create_subscription(CoverageStatus, 'coverage_status',
                                                     statuses.append, LATCHED)
     run(ros, world, node, seconds=0.2)
-    assert node.planner.state == 0
+    assert node.run.state == RunState.IDLE
     assert call(ros, world, StartCoverage, 'start_coverage', budget=40).success
     # The control timer may already have started the first move: the budget is what was set.
-    assert node.planner.state == 1 and node.planner.counters.budget == 40
-    run(ros, world, node, until=lambda: node.planner.counters.moves_made >= 2)
+    assert node.run.state == RunState.COVERING and node.run.counters.budget == 40
+    run(ros, world, node, until=lambda: node.run.counters.moves_made >= 2)
     assert call(ros, world, PauseCoverage, 'pause_coverage', pause=True).success
-    assert node.planner.state == 2
+    assert node.run.state == RunState.PAUSED
     assert ros.spin_until(lambda: world.commands[-1] == (0.0, 0.0), 1.0)
     assert not call(ros, world, PauseCoverage, 'pause_coverage', pause=True).success
     assert call(ros, world, PauseCoverage, 'pause_coverage', pause=False).success
-    assert node.planner.state == 1
+    assert node.run.state == RunState.COVERING
     result = call(ros, world, ResetCoverage, 'reset_coverage', keep_obstacles=False)
-    assert result.success and node.planner.state == 0
-    assert node.planner.counters.moves_made == 0
+    assert result.success and node.run.state == RunState.IDLE
+    assert node.run.counters.moves_made == 0
     assert ros.spin_until(lambda: statuses and statuses[-1].state == CoverageStatus.STATE_IDLE)
 
 

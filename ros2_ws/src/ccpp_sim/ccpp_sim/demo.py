@@ -70,8 +70,8 @@ def write_report(out: Path, world: SimWorld, state_file: Path, statuses: list, b
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    from ccpp_planner.coverage_game import OBSTACLE, UNKNOWN, VISITED
-    from ccpp_planner.coverage_game import reachable_cells
+    from ccpp_planner.game.coverage_game import reachable_cells
+    from ccpp_planner.game.grid import OBSTACLE, UNKNOWN, VISITED
     saved = np.load(state_file)
     states, path = saved['states'], saved['path']
     budget, moves, revisits, _ = (int(v) for v in saved['counters'])

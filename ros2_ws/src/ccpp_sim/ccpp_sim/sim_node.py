@@ -6,56 +6,26 @@ generated garden or a file (map_server YAML or a text grid); the DropObstacle se
 obstacle during a run.
 """
 
-from dataclasses import dataclass
 import math
 from pathlib import Path
+from typing import Set
 
 from builtin_interfaces.msg import Time
 from ccpp_msgs.srv import DropObstacle
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import PointCloud2
 
+from ccpp_common.node_main import run_node
+from ccpp_common.ros_parameters import apply_parameter_changes, declare_parameters
 from ccpp_perception.messages import zed_cloud
 from ccpp_perception.pipeline import CameraMount
-from ccpp_perception.synthetic import render_cloud, ZedCamera
-from ccpp_planner.node_parameters import declare_parameters, parameter
+from ccpp_perception.tools.synthetic import render_cloud, ZedCamera
+from ccpp_sim.parameters import SimParameters
 from ccpp_sim.world import RobotState, SimWorld, step_diff_drive
-
-
-@dataclass
-class SimParameters:
-    """Parameters of sim_node; defaults in config/sim_node.yaml."""
-
-    world: str = parameter('garden:7:8', 'garden:SEED:SIZE or a world file (.yaml or .txt)')
-    cell_size: float = parameter(0.5, 'world cell edge (m)', 0.05, 5.0)
-    start_x: float = parameter(0.25, 'start x in odom (m)', -1e6, 1e6)
-    start_y: float = parameter(0.25, 'start y in odom (m)', -1e6, 1e6)
-    start_yaw: float = parameter(0.0, 'start yaw (rad)', -3.1416, 3.1416)
-    physics_rate: float = parameter(50.0, 'integration and odometry rate (Hz)', 1.0, 1000.0)
-    cloud_rate: float = parameter(5.0, 'point cloud rate (Hz)', 0.1, 60.0)
-    cloud_width: int = parameter(320, 'point cloud columns (HD720 is 1280)', 16, 2208)
-    cloud_height: int = parameter(180, 'point cloud rows (HD720 is 720)', 9, 1242)
-    horizontal_fov: float = parameter(1.5, 'horizontal field of view (rad)', 0.1, 3.0)
-    max_range: float = parameter(10.0, 'farthest depth, NaN beyond (m)', 0.5, 40.0)
-    depth_noise: float = parameter(0.005, 'relative depth noise at 1 m, grows with range',
-                                   0.0, 0.1)
-    outlier_fraction: float = parameter(0.001, 'fraction of pixels with a random depth',
-                                        0.0, 0.5)
-    nan_fraction: float = parameter(0.05, 'fraction of pixels without depth', 0.0, 0.9)
-    odometry_noise: float = parameter(0.0, 'odometry noise per metre and radian', 0.0, 1.0)
-    cmd_timeout: float = parameter(0.5, 'stop when no cmd_vel for this long (s)', 0.01, 10.0)
-    camera_x: float = parameter(0.25, 'camera x in base_link (m)', -5.0, 5.0)
-    camera_z: float = parameter(0.45, 'camera height (m)', 0.0, 5.0)
-    camera_pitch: float = parameter(0.35, 'camera pitch, positive down (rad)', -1.5708, 1.5708)
-    cloud_topic: str = parameter('/zed/zed_node/point_cloud/cloud_registered', 'cloud topic')
-    camera_frame: str = parameter('zed_left_camera_frame', 'cloud frame')
-    seed: int = parameter(0, 'seed of the noise', 0, 2 ** 31 - 1)
 
 
 class SimNode(Node):
@@ -85,8 +55,14 @@ class SimNode(Node):
                                                      qos_profile_sensor_data)
         self.create_subscription(Twist, 'cmd_vel', self.on_command, 10)
         self.create_service(DropObstacle, 'sim/drop_obstacle', self.on_drop)
+        apply_parameter_changes(self, SimParameters, lambda: self.params, self.apply)
         self.create_timer(1.0 / p.physics_rate, self.physics)
         self.create_timer(1.0 / p.cloud_rate, self.publish_cloud)
+
+    def apply(self, params: SimParameters, changed: Set[str]) -> None:
+        """Put changed noise and timeout parameters in force (the others are read-only)."""
+        self.params = params
+        self.get_logger().info(f'parameters changed: {", ".join(sorted(changed))}')
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -134,17 +110,7 @@ class SimNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(SimNode, 'sim_node', args)
 
 
 if __name__ == '__main__':

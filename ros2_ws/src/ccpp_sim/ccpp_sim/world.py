@@ -34,8 +34,8 @@ class SimWorld:
 
     @classmethod
     def garden(cls, seed: int, size: int, cell_size: float = 0.5) -> 'SimWorld':
-        """Return a garden of ccpp_planner.maps.garden_map, with obstacle heights."""
-        from ccpp_planner.maps import garden_map
+        """Return a garden of ccpp_planner.game.maps.garden_map, with obstacle heights."""
+        from ccpp_planner.game.maps import garden_map
         rng = np.random.default_rng(seed)
         obstacles = garden_map(rng, size)
         heights = np.where(obstacles, rng.choice([0.3, 0.8, 1.5], size=obstacles.shape), 0.0)
@@ -46,7 +46,7 @@ class SimWorld:
         """Read a world: a map_server YAML (walls 1 m high) or a text grid ('#' obstacle)."""
         path = Path(path)
         if path.suffix in ('.yaml', '.yml'):
-            from ccpp_planner.maps import load_map_server_map, resample_to_cells
+            from ccpp_planner.game.maps import load_map_server_map, resample_to_cells
             occupied, unknown = resample_to_cells(load_map_server_map(path), cell_size)
             obstacles = np.flipud(occupied | unknown)  # image row 0 is the top: odom y grows up
             return cls(obstacles, np.where(obstacles, 1.0, 0.0), cell_size)

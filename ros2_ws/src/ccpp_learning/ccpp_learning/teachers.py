@@ -1,0 +1,55 @@
+"""Privileged teachers for training: they see the true map, so no robot could run them.
+
+`RolloutTeacher` is one step of policy improvement (Bertsekas' rollout algorithm) over a classical
+planner: for each move it plays the planner to the end of the budget on the true map and takes the
+move whose rollout covers most (fewest moves on ties). Training imitates it from what the sensor
+revealed ("learning by cheating", Chen et al., CoRL 2019), and the DQN then learns on its own.
+"""
+
+from typing import List
+
+import numpy as np
+
+from ccpp_planner.game.coverage_game import CoverageGames
+from ccpp_planner.game.grid import ACTION_STEPS, Cell, VISITED
+from ccpp_planner.policies.base import Policy
+from ccpp_planner.policies.play import play_out
+from ccpp_planner.policies.registry import make_policy
+
+
+class RolloutTeacher(Policy):
+    """One-step lookahead over rollouts of `base` on the true `obstacles` map."""
+
+    def __init__(self, obstacles: np.ndarray, base: str = 'warnsdorff-bt',
+                 move_cost: float = 1e-3) -> None:
+        self.obstacles = np.asarray(obstacles, dtype=bool)
+        rows, cols = self.obstacles.shape
+        # The rollouts sense the whole map: the teacher knows every cell.
+        self.games = CoverageGames(4, rows, cols, radius=max(rows, cols))
+        self.base = [make_policy(base) for _ in range(4)]
+        self.move_cost = move_cost
+
+    def legal_moves(self, robot: Cell) -> List[int]:
+        rows, cols = self.obstacles.shape
+        moves = []
+        for action, (d_row, d_col) in enumerate(ACTION_STEPS.tolist()):
+            row, col = robot[0] + d_row, robot[1] + d_col
+            if 0 <= row < rows and 0 <= col < cols and not self.obstacles[row, col]:
+                moves.append(action)
+        return moves
+
+    def act(self, known, robot, budget_left):
+        games, visited = self.games, known == VISITED
+        moves = self.legal_moves(robot)
+        if not moves:
+            return 0
+        for action in range(4):
+            games.reset_game(action, self.obstacles, robot, budget_left if action in moves else 0)
+            games.known[action][visited] = VISITED
+            games.covered[action] = int(visited.sum())
+            self.base[action].reset(games.known[action], robot, budget_left)
+            self.base[action].moved(action)  # its first move is the one under test
+        games.step(np.arange(4))
+        play_out(games, self.base)
+        score = games.covered - self.move_cost * games.moves
+        return max(moves, key=lambda action: score[action])

@@ -1,0 +1,32 @@
+"""perception_node's parameters, documented once (config/perception_node.yaml is generated).
+
+The node's own parameters are here; the pipeline's are the fields of
+ccpp_perception.pipeline.PipelineConfig, declared beside them.
+"""
+
+from dataclasses import dataclass
+
+from ccpp_common.parameters import parameter
+
+
+@dataclass
+class PerceptionParameters:
+    """Topics, frames and the camera mounting of perception_node."""
+
+    cloud_topic: str = parameter('/zed/zed_node/point_cloud/cloud_registered',
+                                 'PointCloud2 topic (the ZED ROS 2 wrapper default)',
+                                 read_only=True)
+    grid_topic: str = parameter('perception/occupancy_grid', 'OccupancyGrid output topic',
+                                read_only=True)
+    base_frame: str = parameter('base_link', 'frame of the output grid (REP-105)',
+                                read_only=True)
+    publish_obstacle_points: bool = parameter(
+        False, 'also publish the obstacle points as a PointCloud2', read_only=True)
+    camera_x: float = parameter(0.25, 'camera position in base_link, x forward (m)', -5.0, 5.0)
+    camera_y: float = parameter(0.0, 'camera position in base_link, y left (m)', -5.0, 5.0)
+    camera_z: float = parameter(0.45, 'camera height above the ground plane of base_link (m)',
+                                0.0, 5.0)
+    camera_roll: float = parameter(0.0, 'camera roll in base_link (rad)', -3.1416, 3.1416)
+    camera_pitch: float = parameter(0.35, 'camera pitch in base_link, positive looks down (rad)',
+                                    -1.5708, 1.5708)
+    camera_yaw: float = parameter(0.0, 'camera yaw in base_link (rad)', -3.1416, 3.1416)

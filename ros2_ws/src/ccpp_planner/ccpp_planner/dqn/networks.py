@@ -1,0 +1,55 @@
+"""Q-networks of the DQN planner, one per observation preset.
+
+* ``thesis`` — two padded convolutions, three fully connected layers of 128, 4 Q-values.
+* ``ccpp`` — a multilayer perceptron over the window and the features with a dueling head; one
+  network runs on maps of any size.
+"""
+
+import torch
+from torch import nn
+
+from ccpp_planner.dqn.observation import ObservationSpec
+from ccpp_planner.game.grid import ACTIONS
+
+
+class ThesisQNetwork(nn.Module):
+    """Two padded 3x3 convolutions, flatten, three hidden layers of 128, 4 Q-values (thesis)."""
+
+    def __init__(self, spec: ObservationSpec) -> None:
+        super().__init__()
+        self.body = nn.Sequential(
+            nn.Conv2d(spec.planes, 16, 3, padding=1), nn.ReLU(),
+            nn.Conv2d(16, 32, 3, padding=1), nn.ReLU(), nn.Flatten(),
+            nn.Linear(32 * spec.height * spec.width, 128), nn.ReLU(),
+            nn.Linear(128, 128), nn.ReLU(),
+            nn.Linear(128, 128), nn.ReLU(),
+            nn.Linear(128, len(ACTIONS)))
+
+    def forward(self, planes: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        return self.body(planes)
+
+
+class EgocentricQNetwork(nn.Module):
+    """A multilayer perceptron over the window and the features, with a dueling head (ccpp).
+
+    Not convolutional on purpose: on one CPU core a small convolutional trunk made each training
+    update about 15 ms, this one makes it a few ms, and it decides in well under 1 ms.
+    """
+
+    def __init__(self, spec: ObservationSpec, hidden: int = 256) -> None:
+        super().__init__()
+        inputs = spec.planes * spec.height * spec.width + spec.features
+        self.trunk = nn.Sequential(nn.Linear(inputs, hidden), nn.ReLU(),
+                                   nn.Linear(hidden, hidden), nn.ReLU())
+        self.value = nn.Linear(hidden, 1)
+        self.advantage = nn.Linear(hidden, len(ACTIONS))
+
+    def forward(self, planes: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        hidden = self.trunk(torch.cat([planes.flatten(1), features], dim=1))
+        advantage = self.advantage(hidden)
+        return self.value(hidden) + advantage - advantage.mean(dim=1, keepdim=True)
+
+
+def make_network(spec: ObservationSpec) -> nn.Module:
+    """Return a fresh Q-network for `spec`."""
+    return EgocentricQNetwork(spec) if spec.preset == 'ccpp' else ThesisQNetwork(spec)

@@ -1,0 +1,77 @@
+"""The policy file: frozen TorchScript with a JSON sidecar, checked against this code on load.
+
+`export_policy` writes a frozen TorchScript file with a JSON sidecar; `load_policy` checks the
+sidecar against this code and names the file in every error.
+"""
+
+import json
+from pathlib import Path
+from typing import Dict, Optional, Tuple
+
+import torch
+from torch import nn
+
+from ccpp_planner.dqn.observation import OBSERVATION_VERSIONS, ObservationSpec
+from ccpp_planner.game.grid import ACTIONS
+
+
+class PolicyFileError(RuntimeError):
+    """A policy file is missing, corrupt or does not match this code."""
+
+
+def sidecar_path(model_path: Path) -> Path:
+    """Return the JSON sidecar path of a TorchScript policy file."""
+    return Path(model_path).with_suffix('.json')
+
+
+def export_policy(network: nn.Module, spec: ObservationSpec, path: Path,
+                  metadata: Optional[Dict] = None) -> Path:
+    """Write `network` as frozen TorchScript to `path` and its JSON sidecar beside it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    network = network.eval()
+    scripted = torch.jit.freeze(torch.jit.script(network))
+    scripted.save(str(path))
+    sidecar = {'format': 'ccpp-dqn-policy', 'observation': spec.to_json(),
+               'actions': list(ACTIONS), **(metadata or {})}
+    sidecar_path(path).write_text(json.dumps(sidecar, indent=2, default=str))
+    return path
+
+
+def load_policy(path: Path) -> Tuple[torch.jit.ScriptModule, ObservationSpec, Dict]:
+    """Load a TorchScript policy and check its sidecar; raise PolicyFileError naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise PolicyFileError(f'policy file {path} does not exist')
+    sidecar_file = sidecar_path(path)
+    try:
+        sidecar = json.loads(sidecar_file.read_text())
+    except (OSError, ValueError) as error:
+        raise PolicyFileError(f'policy sidecar {sidecar_file} is missing or not JSON: {error}')
+    if sidecar.get('format') != 'ccpp-dqn-policy':
+        raise PolicyFileError(f'{sidecar_file} is not a ccpp DQN policy sidecar')
+    if sidecar.get('actions') != list(ACTIONS):
+        raise PolicyFileError(f'{sidecar_file}: action order {sidecar.get("actions")} != '
+                              f'{list(ACTIONS)} of this code')
+    try:
+        spec = ObservationSpec(**sidecar['observation'])
+    except (KeyError, TypeError) as error:
+        raise PolicyFileError(f'{sidecar_file}: bad observation spec ({error})')
+    current = OBSERVATION_VERSIONS.get(spec.preset)
+    if current is None or spec.version != current:
+        raise PolicyFileError(f'{sidecar_file}: observation {spec.preset} v{spec.version} is not '
+                              f'what this code builds (v{current})')
+    try:
+        module = torch.jit.load(str(path), map_location='cpu').eval()
+    except Exception as error:  # torch raises RuntimeError or its own internal errors
+        raise PolicyFileError(f'policy file {path} is not a readable TorchScript file: {error}')
+    planes = torch.zeros(1, spec.planes, spec.height, spec.width)
+    features = torch.zeros(1, spec.features)
+    try:
+        with torch.no_grad():
+            q = module(planes, features)
+    except Exception as error:
+        raise PolicyFileError(f'policy file {path} does not accept its observation: {error}')
+    if tuple(q.shape) != (1, len(ACTIONS)):
+        raise PolicyFileError(f'policy file {path} returns shape {tuple(q.shape)}, not (1, 4)')
+    return module, spec, sidecar

@@ -1,0 +1,67 @@
+"""planner_node's parameters, documented once (config/planner_node.yaml is generated from them)."""
+
+from dataclasses import dataclass
+
+from ccpp_common.parameters import parameter
+
+
+@dataclass
+class PlannerParameters:
+    """Parameters of planner_node."""
+
+    budget: int = parameter(150, 'movement budget of a run, in moves (cell steps); set at run '
+                            'time it becomes the budget of the run in progress', 1, 1000000)
+    autostart: bool = parameter(False, 'start covering without waiting for start_coverage (a '
+                                'resumed run waits paused all the same)', read_only=True)
+    model_path: str = parameter('', 'TorchScript policy; empty: the shipped ccpp model',
+                                read_only=True)
+    lookahead: bool = parameter(False, 'decide by one step of rollout over the network '
+                                '(dqn-rollout): fewer moves per cell, slower decisions (see '
+                                'docs/benchmark.md)', read_only=True)
+    cell_size: float = parameter(0.5, 'coverage cell edge (m), about the robot size', 0.05, 5.0,
+                                 read_only=True)
+    map_rows: int = parameter(40, 'coverage map rows (along odom y)', 1, 4000, read_only=True)
+    map_cols: int = parameter(40, 'coverage map columns (along odom x)', 1, 4000,
+                              read_only=True)
+    map_origin_x: float = parameter(-10.0, 'odom x of the map lower-left corner (m)',
+                                    -1e6, 1e6, read_only=True)
+    map_origin_y: float = parameter(-10.0, 'odom y of the map lower-left corner (m)',
+                                    -1e6, 1e6, read_only=True)
+    clear_after: int = parameter(3, 'free observations in a row that clear an obstacle', 1, 1000)
+    map_frame: str = parameter('odom', 'frame of the coverage map and path (REP-105)',
+                               read_only=True)
+    grid_topic: str = parameter('perception/occupancy_grid', 'perception grid input topic',
+                                read_only=True)
+    odom_topic: str = parameter('/odom', 'nav_msgs/Odometry input topic', read_only=True)
+    prior_map_topic: str = parameter('', 'optional OccupancyGrid bounding the area; empty: none',
+                                     read_only=True)
+    cmd_vel_topic: str = parameter('cmd_vel', 'geometry_msgs/Twist output topic',
+                                   read_only=True)
+    control_rate: float = parameter(20.0, 'Twist rate while covering (Hz)', 1.0, 200.0,
+                                    read_only=True)
+    status_rate: float = parameter(2.0, 'CoverageStatus, map and path rate (Hz)', 0.1, 50.0,
+                                   read_only=True)
+    odom_timeout: float = parameter(0.5, 'odometry older than this stops the robot (s)',
+                                    0.01, 60.0)
+    perception_timeout: float = parameter(1.0, 'a perception grid older than this stops the '
+                                          'robot (s)', 0.01, 60.0)
+    pose_history: float = parameter(5.0, 'odometry kept to place grids at their stamp (s)',
+                                    0.1, 120.0)
+    max_linear: float = parameter(0.4, 'largest forward speed (m/s)', 0.01, 5.0)
+    max_angular: float = parameter(1.0, 'largest turn rate (rad/s)', 0.01, 10.0)
+    linear_gain: float = parameter(1.5, 'forward speed per metre to the cell centre (1/s)',
+                                   0.01, 100.0)
+    angular_gain: float = parameter(2.5, 'turn rate per radian of heading error (1/s)',
+                                    0.01, 100.0)
+    heading_tolerance: float = parameter(0.08, 'heading error that ends a rotation (rad)',
+                                         0.001, 1.0)
+    position_tolerance: float = parameter(0.05, 'distance to the cell centre that ends a move '
+                                          '(m)', 0.001, 1.0)
+    look_timeout: float = parameter(2.0, 'a target cell still unknown this long after facing it '
+                                    'is taken as blocked (s)', 0.1, 60.0)
+    move_timeout: float = parameter(20.0, 'a move not finished after this long is given up and '
+                                    'its target taken as blocked (s)', 0.5, 600.0)
+    state_file: str = parameter('', 'file the run is saved to; empty: not saved', read_only=True)
+    save_period: float = parameter(10.0, 'seconds between saves of the run', 0.1, 3600.0)
+    resume: bool = parameter(False, 'continue the run saved in state_file (it waits paused for '
+                             'a resume request)', read_only=True)

@@ -1,0 +1,44 @@
+"""The policy interface: every planner, classical or learned, answers `act` for one game."""
+
+import copy
+from typing import Sequence
+
+import numpy as np
+
+from ccpp_planner.game.grid import Cell
+
+
+class Policy:
+    """A coverage policy for one game at a time."""
+
+    name = 'policy'
+
+    def reset(self, known: np.ndarray, robot: Cell, budget_left: int) -> None:
+        """Start a new game."""
+
+    def act(self, known: np.ndarray, robot: Cell, budget_left: int) -> int:
+        """Return the next action (index into coverage_game.ACTIONS)."""
+        raise NotImplementedError
+
+    def moved(self, action: int) -> None:
+        """Take note that the robot made `action` without this policy choosing it.
+
+        That happens on the first move of a rollout and when a rollout planner overrides its
+        base: plans that assumed another move are void.
+        """
+
+    def clone(self) -> 'Policy':
+        """Return an independent copy for simulated games (rollouts)."""
+        return copy.deepcopy(self)
+
+    @classmethod
+    def act_together(cls, policies: Sequence['Policy'], known: np.ndarray, robots: np.ndarray,
+                     budget_left: np.ndarray) -> np.ndarray:
+        """Return one action per game, `policies[i]` deciding game i.
+
+        The default asks each in turn; a policy whose decisions batch well (a network) overrides
+        it.
+        """
+        return np.array([policy.act(known[i], (int(robots[i, 0]), int(robots[i, 1])),
+                                    int(budget_left[i])) for i, policy in enumerate(policies)],
+                        dtype=np.int64)

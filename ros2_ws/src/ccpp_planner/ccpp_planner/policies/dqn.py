@@ -1,0 +1,148 @@
+"""DQN policies for the benchmark and the planner node: dqn, dqn-thesis, dqn+safety.
+
+* ``dqn`` — greedy argmax of the network alone: no masking, no fallback.
+* ``dqn-thesis`` — the same with the thesis-preset model.
+* ``dqn+safety`` — what the planner node runs: known obstacles and the border are masked out, and
+  when the policy loops (no new cell for `patience` moves) it takes the shortest known path to the
+  nearest unvisited cell.
+
+``dqn-rollout``, one step of rollout over dqn+safety, lives with the rollout planners.
+"""
+
+import copy
+from pathlib import Path
+from typing import List, Optional, Tuple
+
+import numpy as np
+import torch
+
+from ccpp_planner.dqn.observation import make_observation
+from ccpp_planner.dqn.policy_file import load_policy
+from ccpp_planner.game.grid import Cell, VISITED
+from ccpp_planner.game.search import (action_towards, blocked_moves, path_to_nearest_unvisited,
+                                      route_still_valid)
+from ccpp_planner.policies.base import Policy
+
+MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt'}
+
+
+def default_model(preset: str = 'ccpp') -> Path:
+    """Return the shipped model of `preset`: the installed share directory, else the source."""
+    name = MODEL_FILES[preset]
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        installed = Path(get_package_share_directory('ccpp_planner')) / 'models' / name
+        if installed.is_file():
+            return installed
+    except (ImportError, LookupError, ValueError):
+        pass
+    return Path(__file__).resolve().parents[2] / 'models' / name
+
+
+class DqnPolicy(Policy):
+    """Act with a TorchScript Q-network; optionally with the safety layer of the planner node."""
+
+    def __init__(self, model: Optional[Path] = None, preset: str = 'ccpp', safety: bool = False,
+                 patience: int = 4, seed: int = 0) -> None:
+        self.model_path = Path(model) if model else default_model(preset)
+        self.network, self.spec, self.sidecar = load_policy(self.model_path)
+        self.observation = make_observation(self.spec)
+        self.safety = safety
+        self.patience = patience
+        self.route: List[Cell] = []
+        self.moves_without_new_cell = 0
+        torch.set_num_threads(1)  # one decision is tiny: threads only add latency
+
+    def reset(self, known, robot, budget_left):
+        self.observation.reset([0])
+        self.route = []
+        self.moves_without_new_cell = 0
+        self._visited = int((known == VISITED).sum())
+
+    def clone(self) -> 'DqnPolicy':
+        """Return a copy with its own game state that shares this one's network."""
+        twin = copy.copy(self)
+        twin.observation = make_observation(self.spec)
+        twin.route = []
+        return twin
+
+    def moved(self, action):
+        self.route = []
+        if hasattr(self.observation, 'set_heading'):
+            self.observation.set_heading(0, action)
+
+    def observe(self, known: np.ndarray, robot: Cell,
+                budget_left: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return one game's observation (planes (C, h, w), features (F,)) and its Q-values."""
+        planes, features = self.observation.build(known[None], np.array([robot]),
+                                                  np.array([budget_left]))
+        with torch.no_grad():
+            q = self.network(torch.from_numpy(planes).float(), torch.from_numpy(features))
+        return planes[0], features[0], q[0].numpy()
+
+    def q_values(self, known: np.ndarray, robot: Cell, budget_left: int) -> np.ndarray:
+        """Return the network's four Q-values for one game."""
+        return self.observe(known, robot, budget_left)[2]
+
+    @classmethod
+    def act_together(cls, policies, known, robots, budget_left):
+        """Decide for several games with one forward pass where the policies share a network.
+
+        Rollouts step four simulated games at once; one batched forward costs about as much as
+        one single forward, which was a third of a rollout's time.
+        """
+        network = policies[0].network
+        if len(policies) == 1 or any(policy.network is not network for policy in policies):
+            return super().act_together(policies, known, robots, budget_left)
+        cells = [(int(row), int(col)) for row, col in robots]
+        observed = [policy.observation.build(known[[i]], robots[[i]], budget_left[[i]])
+                    for i, policy in enumerate(policies)]
+        planes = torch.from_numpy(np.concatenate([p for p, _ in observed])).float()
+        features = torch.from_numpy(np.concatenate([f for _, f in observed]))
+        with torch.no_grad():
+            q = network(planes, features).numpy()
+        return np.array([policy.decide(q[i], known[i], cells[i])
+                         for i, policy in enumerate(policies)], dtype=np.int64)
+
+    def act(self, known, robot, budget_left):
+        return self.decide(self.q_values(known, robot, budget_left), known, robot)
+
+    def decide(self, q: np.ndarray, known: np.ndarray, robot: Cell) -> int:
+        """Return the move for Q-values `q`: their argmax, or the safety layer's choice."""
+        if not self.safety:
+            return int(np.argmax(q))
+        visited = int((known == VISITED).sum())
+        self.moves_without_new_cell = 0 if visited > self._visited else (
+            self.moves_without_new_cell + 1)
+        self._visited = visited
+        if self.route and self.route[0] == robot:
+            self.route.pop(0)
+        if self.route and not route_still_valid(known, robot, self.route):
+            # The robot left the route (the planner's own safety layer overrode a move) or the
+            # map changed under it (an obstacle appeared, the target was visited): replan.
+            self.route = []
+        if self.route:
+            return action_towards(robot, self.route[0])
+        if self.moves_without_new_cell >= self.patience:
+            path = path_to_nearest_unvisited(known, robot)
+            if path is not None:
+                self.route = path
+                self.moves_without_new_cell = 0
+                return action_towards(robot, path[0])
+        q = np.where(blocked_moves(known, robot), -np.inf, q)
+        return int(np.argmax(q))
+
+
+def dqn(seed: int = 0, model: Optional[Path] = None) -> Policy:
+    """Return the ccpp-preset network alone (greedy argmax)."""
+    return DqnPolicy(model, 'ccpp', safety=False, seed=seed)
+
+
+def dqn_thesis(seed: int = 0, model: Optional[Path] = None) -> Policy:
+    """Return the thesis-preset network alone (greedy argmax)."""
+    return DqnPolicy(model, 'thesis', safety=False, seed=seed)
+
+
+def dqn_safety(seed: int = 0, model: Optional[Path] = None) -> Policy:
+    """Return the ccpp-preset network with masking and the deadlock escape."""
+    return DqnPolicy(model, 'ccpp', safety=True, seed=seed)

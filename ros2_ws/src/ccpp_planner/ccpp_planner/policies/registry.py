@@ -1,0 +1,50 @@
+"""The policy registry: every policy name the node, the benchmark and training accept.
+
+The table is explicit and complete, so an unknown name's error lists every policy. A factory is
+imported only when its policy is built: the classical planners never load torch.
+"""
+
+from importlib import import_module
+from typing import Dict, Tuple
+
+from ccpp_planner.policies.base import Policy
+
+_CLASSICAL = 'ccpp_planner.policies.classical'
+_ROLLOUT = 'ccpp_planner.policies.rollout'
+_DQN = 'ccpp_planner.policies.dqn'
+
+# name -> (module, factory taking seed=... and the policy's options)
+POLICIES: Dict[str, Tuple[str, str]] = {
+    'random': (_CLASSICAL, 'RandomPolicy'),
+    'spiral': (_CLASSICAL, 'OutwardSpiralPolicy'),
+    'boustrophedon': (_CLASSICAL, 'naive_boustrophedon'),
+    'spiral-bt': (_CLASSICAL, 'backtracking_spiral'),
+    'boustrophedon-bt': (_CLASSICAL, 'backtracking_boustrophedon'),
+    'greedy': (_CLASSICAL, 'GreedyFrontierPolicy'),
+    'warnsdorff-bt': (_CLASSICAL, 'backtracking_warnsdorff'),
+    'warnsdorff-rollout': (_ROLLOUT, 'warnsdorff_rollout'),
+    'dqn': (_DQN, 'dqn'),
+    'dqn-thesis': (_DQN, 'dqn_thesis'),
+    'dqn+safety': (_DQN, 'dqn_safety'),
+    'dqn-rollout': (_ROLLOUT, 'dqn_rollout'),
+}
+
+CLASSICAL_POLICIES: Tuple[str, ...] = ('random', 'spiral', 'boustrophedon', 'spiral-bt',
+                                       'boustrophedon-bt', 'greedy', 'warnsdorff-bt',
+                                       'warnsdorff-rollout')
+LEARNED_POLICIES: Tuple[str, ...] = ('dqn', 'dqn-thesis', 'dqn+safety', 'dqn-rollout')
+
+
+def takes_model(name: str) -> bool:
+    """Return whether policy `name` accepts a `model=` option (the network's file)."""
+    return name in LEARNED_POLICIES
+
+
+def make_policy(name: str, seed: int = 0, **options) -> Policy:
+    """Build the policy registered as `name`; raise KeyError listing every known name."""
+    if name not in POLICIES:
+        raise KeyError(f'unknown policy {name!r}; known: {", ".join(sorted(POLICIES))}')
+    module, factory = POLICIES[name]
+    policy = getattr(import_module(module), factory)(seed=seed, **options)
+    policy.name = name
+    return policy

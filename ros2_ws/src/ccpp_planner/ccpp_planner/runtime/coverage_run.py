@@ -1,0 +1,337 @@
+"""The one owner of what the robot does next: a coverage run, without ROS.
+
+`CoverageRun` holds the coverage map, the policy behind its safety layer, the budget and counters,
+the run's state, the move in progress and the motion controller. planner_node converts messages,
+hands them in with the time they arrived, calls `control(now)` at its control rate and publishes
+the `Velocity` it returns; it never edits the run's state. Every rule lives here:
+
+* which move, or none: the policy's move, unless it leads into a known obstacle or off the map,
+  when the shortest known path to the nearest unvisited cell (or any free neighbour) is taken;
+* never drive blind: the robot faces an unknown target and waits for perception to see it; a
+  target still unknown after `look_timeout`, or a move not finished after `move_timeout`, is
+  given up and its cell taken as blocked;
+* stale-data stop: odometry older than `odom_timeout` or perception older than
+  `perception_timeout` stops the robot (state STOPPED) until both are fresh again;
+* pause and resume, on request;
+* dynamic-obstacle stop: an obstacle seen in the target cell stops the move, and the next move is
+  decided on the new map.
+
+The run ends DONE when no reachable known cell is unvisited and no frontier is left
+("complete"), when the budget is spent, or when the robot is boxed in.
+"""
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+import os
+from pathlib import Path
+from typing import List, NamedTuple, Optional, Tuple
+
+import numpy as np
+
+from ccpp_planner.game.grid import ACTION_STEPS, Cell, neighbour, OBSTACLE, UNKNOWN, VISITED
+from ccpp_planner.game.search import path_to_nearest_unvisited
+from ccpp_planner.policies.base import Policy
+from ccpp_planner.runtime.coverage_map import CoverageMap, Pose2D
+from ccpp_planner.runtime.motion import MotionLimits, MoveController
+
+STATE_FILE_VERSION = 2  # 2: rows follow ccpp_planner.game.grid's axes (row 0 at the +y edge)
+
+
+class RunState(IntEnum):
+    """States of a coverage run, numbered as ccpp_msgs/CoverageStatus's STATE_* constants."""
+
+    IDLE = 0
+    COVERING = 1
+    PAUSED = 2
+    DONE = 3
+    STOPPED = 4
+
+
+@dataclass
+class RunLimits:
+    """Time limits of a run's safety rules (seconds)."""
+
+    odom_timeout: float = 0.5
+    perception_timeout: float = 1.0
+    look_timeout: float = 2.0
+    move_timeout: float = 20.0
+
+
+@dataclass
+class RunCounters:
+    """Counters of a coverage run."""
+
+    budget: int = 0
+    moves_made: int = 0
+    revisits: int = 0
+    path: List[Cell] = field(default_factory=list)
+
+    @property
+    def budget_left(self) -> int:
+        """Return the moves left."""
+        return max(self.budget - self.moves_made, 0)
+
+
+class Velocity(NamedTuple):
+    """A velocity command of the differential drive: m/s forward, rad/s counter-clockwise."""
+
+    linear: float
+    angular: float
+
+
+STOP = Velocity(0.0, 0.0)
+
+
+class Event(NamedTuple):
+    """Something the node should log: `level` is 'info' or 'warning'."""
+
+    level: str
+    text: str
+
+
+class Decision(NamedTuple):
+    """What one control tick decided."""
+
+    velocity: Optional[Velocity]
+    'The command to publish; None: publish nothing (idle, paused or done).'
+    events: List[Event]
+    'What happened, for the log.'
+    run_ended: bool
+    'The run just ended (done): the node saves it now.'
+
+
+class CoverageRun:
+    """A coverage run: map, policy, budget, counters, state, the move in progress; see module."""
+
+    def __init__(self, coverage_map: CoverageMap, policy: Policy, budget: int,
+                 limits: Optional[RunLimits] = None,
+                 motion: Optional[MotionLimits] = None) -> None:
+        self.map = coverage_map
+        self.policy = policy
+        self.limits = limits or RunLimits()
+        self.controller = MoveController(motion or MotionLimits())
+        self.counters = RunCounters(budget=budget)
+        self.state = RunState.IDLE
+        self.reason = 'waiting for start'
+        self.robot: Optional[Cell] = None
+        self.pose: Optional[Pose2D] = None
+        self.target: Optional[Cell] = None
+        self.last_odometry: Optional[float] = None
+        self.last_perception: Optional[float] = None
+        self._policy_started = False
+        self._look_started: Optional[float] = None
+        self._move_started = 0.0
+
+    # Inputs --------------------------------------------------------------------------------
+    def odometry(self, pose: Pose2D, now: float) -> None:
+        """Take the robot's pose in the map frame, received at `now`."""
+        self.pose = pose
+        self.last_odometry = now
+        cell = self.map.cell_of(pose.x, pose.y)
+        if self.robot is None and cell is not None:
+            self._place_robot(cell)
+
+    def perception(self, grid: np.ndarray, resolution: float, origin: Tuple[float, float],
+                   pose: Pose2D, now: float) -> None:
+        """Fuse a robot-centred occupancy grid seen from `pose`, received at `now`."""
+        self.map.fuse_grid(grid, resolution, origin, pose)
+        self.last_perception = now
+
+    def bound_by_prior(self, prior: np.ndarray, resolution: float,
+                       origin: Tuple[float, float]) -> None:
+        """Keep the run inside a prior map's free cells (OccupancyGrid row order, 0 = free)."""
+        self.map.bound_by(self.map.allowed_by_prior(prior, resolution, origin))
+
+    # Requests ------------------------------------------------------------------------------
+    def start(self, budget: int = 0) -> Tuple[bool, str]:
+        """Begin (or continue) covering; a budget > 0 replaces the budget left."""
+        if self.state == RunState.DONE and self.reason == 'complete':
+            return False, 'area already covered: reset first'
+        if budget > 0:
+            self.counters.budget = self.counters.moves_made + budget
+        self.state, self.reason = RunState.COVERING, ''
+        return True, f'covering, {self.counters.budget_left} moves of budget left'
+
+    def pause(self) -> Tuple[bool, str]:
+        """Stop and wait for `resume`; only while covering or stopped."""
+        if self.state not in (RunState.COVERING, RunState.STOPPED):
+            return False, f'cannot pause while {self.state.name.lower()}'
+        self.state, self.reason = RunState.PAUSED, 'paused by request'
+        self.target = None
+        return True, 'paused'
+
+    def resume(self) -> Tuple[bool, str]:
+        """Go on covering after a pause."""
+        if self.state != RunState.PAUSED:
+            return False, f'cannot resume while {self.state.name.lower()}'
+        self.state, self.reason = RunState.COVERING, ''
+        return True, 'covering'
+
+    def reset(self, keep_obstacles: bool, budget: int) -> None:
+        """Forget coverage, path and counters; optionally keep the obstacles already known."""
+        self.map.clear(keep_obstacles)
+        self.counters = RunCounters(budget=budget)
+        self.state, self.reason = RunState.IDLE, 'reset'
+        self.target = None
+        self._policy_started = False
+        if self.robot is not None:
+            self._place_robot(self.robot)
+
+    # Control -------------------------------------------------------------------------------
+    def stale_reason(self, now: float) -> str:
+        """Return why the inputs are too old to drive on, or '' when both are fresh."""
+        limits = self.limits
+        for name, last, timeout in (('odometry', self.last_odometry, limits.odom_timeout),
+                                    ('perception', self.last_perception,
+                                     limits.perception_timeout)):
+            if last is None or now - last > timeout:
+                age = 'none' if last is None else f'{now - last:.2f} s old'
+                return f'{name} stale ({age})'
+        return ''
+
+    def control(self, now: float) -> Decision:
+        """Decide what the robot does at time `now` (seconds, the clock of the inputs)."""
+        events: List[Event] = []
+        if self.state == RunState.STOPPED:
+            reason = self.stale_reason(now)
+            if reason:
+                self.reason = reason
+                return Decision(STOP, events, False)
+            self.state, self.reason = RunState.COVERING, ''
+        if self.state != RunState.COVERING:
+            return Decision(None, events, False)
+        reason = self.stale_reason(now)
+        if reason:
+            self.state, self.reason = RunState.STOPPED, reason
+            events.append(Event('warning', f'stopped: {reason}'))
+            return Decision(STOP, events, False)
+        if self.target is not None and self.is_blocked(self.target):
+            events.append(Event('info', f'obstacle in target cell {self.target}: stop, '
+                                        'decide again'))
+            self.target = None
+            return Decision(STOP, events, False)
+        if self.target is None:
+            self.target = self._next_move()
+            if self.target is None:
+                return Decision(STOP, events, True)
+            self.controller.start(self.map.centre_of(self.target))
+            self._look_started = None
+            self._move_started = now
+        if now - self._move_started > self.limits.move_timeout:
+            events.append(Event('warning', f'move to {self.target} timed out: taken as blocked'))
+            self._give_up_target()
+            return Decision(STOP, events, False)
+        assert self.pose is not None  # fresh odometry was checked above
+        linear, angular, arrived = self.controller.command(self.pose)
+        if not arrived and not self.controller.rotating and (
+                self.map.states[self.target] == UNKNOWN):
+            # Never drive blind: face the unknown target cell and wait for perception to see it.
+            self._look_started = self._look_started if self._look_started is not None else now
+            if now - self._look_started > self.limits.look_timeout:
+                events.append(Event('info', f'target {self.target} stays unseen: taken as '
+                                            'blocked'))
+                self._give_up_target()
+            return Decision(STOP, events, False)
+        if arrived:
+            self._arrive(self.target)
+            self.target = None
+            return Decision(STOP, events, False)
+        return Decision(Velocity(float(linear), float(angular)), events, False)
+
+    def is_blocked(self, cell: Cell) -> bool:
+        """Return whether a cell is outside the area or a known obstacle."""
+        rows, cols = self.map.states.shape
+        return not (0 <= cell[0] < rows and 0 <= cell[1] < cols) or (
+            self.map.states[cell] == OBSTACLE)
+
+    def _give_up_target(self) -> None:
+        assert self.target is not None
+        self.map.states[self.target] = OBSTACLE
+        self.target = None
+
+    def _place_robot(self, cell: Cell) -> None:
+        self.robot = cell
+        self.map.mark_visited(cell)
+        if not self.counters.path or self.counters.path[-1] != cell:
+            self.counters.path.append(cell)
+
+    def _arrive(self, cell: Cell) -> None:
+        if self.map.states[cell] == VISITED:
+            self.counters.revisits += 1
+        self._place_robot(cell)
+
+    def _next_move(self) -> Optional[Cell]:
+        """Return the next target cell, or None when the run is over (state says why)."""
+        if self.robot is None:
+            return None
+        if self.map.is_complete(self.robot):
+            self.state, self.reason = RunState.DONE, 'complete'
+            return None
+        if self.counters.budget_left <= 0:
+            self.state, self.reason = RunState.DONE, 'budget spent'
+            return None
+        states = self.map.states
+        if not self._policy_started:
+            self.policy.reset(states, self.robot, self.counters.budget_left)
+            self._policy_started = True
+        action = self.policy.act(states, self.robot, self.counters.budget_left)
+        target: Optional[Cell] = neighbour(self.robot, action)
+        if self.is_blocked(target):
+            # The safety layer: never a move into a known obstacle or out of the area.
+            path = path_to_nearest_unvisited(states, self.robot)
+            target = path[0] if path else None
+            if target is None:
+                free = [neighbour(self.robot, a) for a in range(len(ACTION_STEPS))]
+                free = [c for c in free if not self.is_blocked(c)]
+                if not free:
+                    self.state, self.reason = RunState.DONE, 'boxed in: no free neighbour'
+                    return None
+                target = free[0]
+        self.counters.moves_made += 1
+        return target
+
+    # Status --------------------------------------------------------------------------------
+    def status(self) -> dict:
+        """Return the CoverageStatus fields: state, reason, counters, cell counts and ratio."""
+        counts = self.map.counts(self.robot)
+        reachable = counts['reachable_known_cells']
+        return dict(state=int(self.state), reason=self.reason,
+                    moves_made=self.counters.moves_made, revisits=self.counters.revisits,
+                    budget_left=self.counters.budget_left,
+                    coverage_ratio=counts['covered_cells'] / reachable if reachable else 0.0,
+                    **counts)
+
+    # Persistence ---------------------------------------------------------------------------
+    def save(self, path: Path) -> None:
+        """Write the map, path and counters to `path` atomically (temporary file, then rename)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        temporary = path.with_name(path.name + '.tmp')
+        c = self.counters
+        with open(temporary, 'wb') as handle:
+            np.savez(handle, version=STATE_FILE_VERSION,
+                     counters=np.array([c.budget, c.moves_made, c.revisits, int(self.state)]),
+                     path=np.array(c.path, dtype=np.int64).reshape(-1, 2),
+                     **self.map.to_state())
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(temporary, path)
+
+    def load(self, path: Path) -> None:
+        """Restore a saved run, paused unless it was idle or done; ValueError names the file."""
+        try:
+            with np.load(Path(path)) as saved:
+                if int(saved['version']) != STATE_FILE_VERSION:
+                    raise ValueError(f'version {int(saved["version"])}, this code reads '
+                                     f'{STATE_FILE_VERSION}')
+                self.map.load_state(saved)
+                budget, moves, revisits, state = (int(v) for v in saved['counters'])
+                cells = [(int(cell[0]), int(cell[1])) for cell in saved['path']]
+        except (OSError, KeyError, ValueError, EOFError) as error:
+            raise ValueError(f'cannot resume from {path}: {error}') from error
+        self.counters = RunCounters(budget, moves, revisits, cells)
+        self.state = RunState(state) if state in (RunState.IDLE, RunState.DONE) else (
+            RunState.PAUSED)
+        self.reason = 'resumed' if self.state == RunState.PAUSED else self.reason
+        self.robot = cells[-1] if cells else None
+        self.target = None

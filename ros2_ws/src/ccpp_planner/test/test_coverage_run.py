@@ -1,0 +1,198 @@
+"""The coverage run owns every rule of what the robot does next; the clock is given to it."""
+
+import numpy as np
+import pytest
+
+from ccpp_planner.game.grid import FREE, OBSTACLE, RIGHT, UNKNOWN, UP, VISITED
+from ccpp_planner.policies.base import Policy
+from ccpp_planner.runtime.coverage_map import CoverageMap, Pose2D
+from ccpp_planner.runtime.coverage_run import CoverageRun, RunLimits, RunState, STOP
+
+LIMITS = RunLimits(odom_timeout=0.5, perception_timeout=1.0, look_timeout=2.0, move_timeout=20.0)
+SEEN_FREE = np.zeros((30, 30), dtype=np.int8)  # a 3 m base_link grid, all seen free
+SEEN_ORIGIN = (-1.5, -1.5)
+
+
+class Always(Policy):
+    """A policy that always asks for the same move."""
+
+    def __init__(self, action: int) -> None:
+        self.action = action
+
+    def act(self, known, robot, budget_left):
+        return self.action
+
+
+def make_run(action=RIGHT, states=FREE, budget=10, rows=3, cols=3):
+    """Return a run on a rows x cols map of 1 m cells, the robot in the centre cell facing +x."""
+    run = CoverageRun(CoverageMap(rows, cols, 1.0, 0.0, 0.0), Always(action), budget, LIMITS)
+    run.map.states[:] = states
+    pose = Pose2D(1.5, 1.5, 0.0)
+    feed(run, pose, 0.0, grid=False)
+    return run, pose
+
+
+def feed(run, pose, now, grid=True):
+    """Give the run fresh odometry (and, with `grid`, nothing new from perception) at `now`."""
+    run.odometry(pose, now)
+    run.last_perception = now if grid else run.last_perception
+    if not grid and run.last_perception is None:
+        run.last_perception = now
+
+
+def test_nothing_moves_before_start_and_covering_begins_on_start():
+    run, pose = make_run()
+    assert run.control(0.0).velocity is None and run.state == RunState.IDLE
+    assert run.start()[0]
+    decision = run.control(0.0)
+    assert run.state == RunState.COVERING and run.target == (1, 2)
+    assert decision.velocity.linear > 0.0
+
+
+def test_odometry_older_than_its_timeout_stops_the_robot_and_fresh_odometry_resumes():
+    run, pose = make_run()
+    run.start()
+    run.control(0.0)
+    run.last_perception = 10.0  # perception stays fresh: only odometry ages
+    assert run.control(0.5).velocity != STOP  # 0.5 s old: not yet stale
+    decision = run.control(0.51)
+    assert decision.velocity == STOP and run.state == RunState.STOPPED
+    assert run.reason == 'odometry stale (0.51 s old)'
+    assert decision.events[0].level == 'warning'
+    assert run.control(0.6).velocity == STOP  # stopped stays stopped while stale
+    run.odometry(pose, 0.7)
+    assert run.control(0.7).velocity != STOP and run.state == RunState.COVERING
+
+
+def test_perception_older_than_its_timeout_stops_the_robot():
+    run, pose = make_run()
+    run.start()
+    run.control(0.0)
+    run.odometry(pose, 1.01)
+    assert run.control(1.01).velocity == STOP
+    assert run.reason == 'perception stale (1.01 s old)'
+
+
+def test_an_unknown_target_is_faced_and_waited_for_then_given_up_after_the_look_timeout():
+    run, pose = make_run(states=UNKNOWN)
+    run.map.states[1, 1] = VISITED
+    run.start()
+    for now in (0.0, 1.0, 2.0):
+        feed(run, pose, now)
+        assert run.control(now).velocity == STOP, 'never drive towards an unknown cell'
+        assert run.target == (1, 2)
+    feed(run, pose, 2.01)
+    decision = run.control(2.01)
+    assert decision.velocity == STOP and run.target is None
+    assert run.map.states[1, 2] == OBSTACLE
+    assert 'stays unseen' in decision.events[0].text
+
+
+def test_a_move_not_finished_within_the_move_timeout_is_given_up_and_its_cell_blocked():
+    run, pose = make_run()
+    run.start()
+    run.control(0.0)
+    for now in (5.0, 20.0):
+        feed(run, pose, now)  # the robot does not get anywhere
+        assert run.control(now).velocity != STOP
+    feed(run, pose, 20.01)
+    decision = run.control(20.01)
+    assert decision.velocity == STOP and run.map.states[1, 2] == OBSTACLE
+    assert 'timed out' in decision.events[0].text
+
+
+def test_an_obstacle_seen_in_the_target_cell_stops_the_move_and_the_next_move_avoids_it():
+    run, pose = make_run()
+    run.start()
+    run.control(0.0)
+    assert run.target == (1, 2)
+    run.map.states[1, 2] = OBSTACLE  # perception saw a box appear there
+    feed(run, pose, 0.1)
+    decision = run.control(0.1)
+    assert decision.velocity == STOP and run.target is None
+    run.control(0.15)
+    assert run.target is not None and run.target != (1, 2)
+
+
+def test_a_move_into_a_known_obstacle_is_replaced_by_the_path_to_the_nearest_unvisited_cell():
+    run, pose = make_run(action=UP)
+    run.map.states[0, 1] = OBSTACLE
+    run.map.states[1, 1] = VISITED
+    run.start()
+    run.control(0.0)
+    assert run.target is not None and run.map.states[run.target] == FREE
+
+
+def test_arriving_in_the_target_cell_marks_it_visited_and_counts_the_move():
+    run, pose = make_run()
+    run.start()
+    run.control(0.0)
+    arrived = Pose2D(2.5, 1.5, 0.0)
+    feed(run, arrived, 0.5)
+    assert run.control(0.5).velocity == STOP
+    assert run.robot == (1, 2) and run.counters.path == [(1, 1), (1, 2)]
+    assert run.map.states[1, 2] == VISITED and run.counters.moves_made == 1
+    assert run.target is None and run.counters.revisits == 0
+
+
+def test_pause_stops_covering_until_resume_and_is_refused_when_idle():
+    run, pose = make_run()
+    assert run.pause() == (False, 'cannot pause while idle')
+    run.start()
+    run.control(0.0)
+    assert run.pause()[0] and run.state == RunState.PAUSED and run.target is None
+    assert run.control(0.1).velocity is None
+    assert not run.pause()[0]
+    assert run.resume()[0] and run.state == RunState.COVERING
+    assert not run.resume()[0]
+
+
+def test_the_run_ends_complete_when_no_reachable_cell_is_left_and_refuses_a_second_start():
+    run, pose = make_run(states=VISITED)
+    run.map.states[0, :] = OBSTACLE
+    run.start()
+    decision = run.control(0.0)
+    assert decision.run_ended and run.state == RunState.DONE and run.reason == 'complete'
+    assert run.start() == (False, 'area already covered: reset first')
+
+
+def test_the_run_ends_when_the_budget_is_spent():
+    run, pose = make_run(budget=1)
+    run.start()
+    run.control(0.0)
+    feed(run, Pose2D(2.5, 1.5, 0.0), 0.5)
+    run.control(0.5)
+    decision = run.control(0.6)
+    assert decision.run_ended and run.reason == 'budget spent'
+
+
+def test_a_prior_map_keeps_the_run_inside_its_free_cells():
+    run, pose = make_run()
+    prior = np.full((30, 30), 100, dtype=np.int8)  # 0.1 m cells, row 0 at y = 0
+    prior[10:20, :] = 0  # free: the middle row band, y in [1, 2) m
+    run.bound_by_prior(prior, 0.1, (0.0, 0.0))
+    assert (run.map.states[[0, 2]] == OBSTACLE).all() and (run.map.states[1] != OBSTACLE).all()
+    run.reset(keep_obstacles=False, budget=10)
+    assert (run.map.states[[0, 2]] == OBSTACLE).all(), 'outside the prior area stays blocked'
+
+
+def test_a_saved_run_resumes_paused_with_its_map_path_and_counters(tmp_path):
+    run, pose = make_run()
+    run.start()
+    run.control(0.0)
+    feed(run, Pose2D(2.5, 1.5, 0.0), 0.5)
+    run.control(0.5)
+    run.save(tmp_path / 'run.npz')
+    again, _ = make_run(states=UNKNOWN)
+    again.load(tmp_path / 'run.npz')
+    assert (again.map.states == run.map.states).all()
+    assert again.counters == run.counters and again.robot == (1, 2)
+    assert again.state == RunState.PAUSED and again.reason == 'resumed'
+
+
+def test_a_run_file_of_another_version_is_refused_naming_the_file(tmp_path):
+    run, _ = make_run()
+    path = tmp_path / 'old.npz'
+    np.savez(path, version=1, counters=np.zeros(4), path=np.zeros((0, 2)), **run.map.to_state())
+    with pytest.raises(ValueError, match='old.npz: version 1'):
+        run.load(path)
