@@ -6,7 +6,7 @@ ENV := source $(ROOT)/scripts/env.sh
 # KILL from outside ends it (shared/docs/ENVIRONMENT.md).
 TEST_TIMEOUT ?= 1500
 
-.PHONY: setup demo test lint bench clean
+.PHONY: setup demo test test-fast lint bench clean
 
 setup:
 	@bash $(ROOT)/scripts/setup.sh
@@ -18,10 +18,14 @@ bench: setup
 	@$(ENV) && bash $(ROOT)/scripts/bench.sh
 
 lint: setup
-	@$(ENV) && cd $(ROOT) && flake8 && echo 'lint: clean'
+	@$(ENV) && cd $(ROOT) && flake8 && python -m mypy --no-error-summary && echo 'lint: clean (flake8, mypy)'
 
 test: setup lint
 	@$(ENV) && cd $(ROOT) && timeout -s KILL $(TEST_TIMEOUT) python -m pytest -q $(PYTEST_ARGS)
+
+# The tests marked slow (closed loops, whole benchmark runs; about two thirds of the time) left out.
+test-fast: setup lint
+	@$(ENV) && cd $(ROOT) && timeout -s KILL $(TEST_TIMEOUT) python -m pytest -q -m 'not slow' $(PYTEST_ARGS)
 
 clean:
 	rm -rf $(ROOT)/ros2_ws/build $(ROOT)/ros2_ws/install $(ROOT)/ros2_ws/log

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from ccpp_planner.game.grid import DOWN, LEFT, neighbour, RIGHT, UP
 from ccpp_sim.closed_loop import executable, ros_arguments, start_nodes, stop_nodes
 from ccpp_sim.world import SimWorld
 
@@ -37,6 +38,7 @@ def executable_of(name):
     return str(path)
 
 
+@pytest.mark.slow
 def test_recorded_run_played_into_perception_and_planner_maps_its_obstacles(
         ros_multiprocess, processes, tmp_path):
     for name, parameters in (('perception_node', {}), ('planner_node', PLANNER)):
@@ -57,13 +59,15 @@ def test_recorded_run_played_into_perception_and_planner_maps_its_obstacles(
     assert player.returncode == 0
     ros_multiprocess.spin_for(1.0)
     world = SimWorld.from_file(WORLD, 0.5)
-    grid = np.asarray(maps[-1].data, dtype=np.int8).reshape(8, 8)
+    from ccpp_planner.game.grid import from_occupancy_rows
+    grid = from_occupancy_rows(np.asarray(maps[-1].data, dtype=np.int8).reshape(8, 8))
     seen_obstacles = (grid == 100) & world.obstacles
     assert seen_obstacles.sum() >= 2, f'obstacles of the bag not in the map:\n{grid}'
     assert ((grid == 100) & ~world.obstacles).sum() <= 2, f'obstacles that are not there:\n{grid}'
     assert any(abs(c.linear.x) > 0 or abs(c.angular.z) > 0 for c in commands), 'no move'
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(900)
 def test_closed_loop_covers_the_garden_and_never_enters_an_obstacle_even_a_dropped_one(
         ros_multiprocess, tmp_path):
@@ -81,27 +85,31 @@ def test_closed_loop_covers_the_garden_and_never_enters_an_obstacle_even_a_dropp
         drop = observer.create_client(DropObstacle, 'sim/drop_obstacle')
         assert ros_multiprocess.spin_until(
             lambda: len(statuses) > 0 and statuses[-1].moves_made >= 12, 120.0)
-        # Drop a box two cells ahead of the robot (nearer, it is inside the ZED's 0.3 m
-        # minimum depth and no camera can see it).
-        _, x, y, yaw = poses[-1]
-        row, col = world.cell_of(x, y)
-        axis = round(yaw / (math.pi / 2)) % 4
-        row, col = row + 2 * (0, 1, 0, -1)[axis], col + 2 * (1, 0, -1, 0)[axis]
+
+        def two_cells_ahead():
+            # A free cell two ahead of the robot: nearer, a box is inside the ZED's 0.3 m
+            # minimum depth and no camera can see it. None while the robot faces a wall.
+            _, x, y, yaw = poses[-1]
+            move = (RIGHT, UP, LEFT, DOWN)[round(yaw / (math.pi / 2)) % 4]
+            cell = neighbour(neighbour(world.cell_of(x, y), move), move)
+            inside = 0 <= cell[0] < 8 and 0 <= cell[1] < 8
+            return cell if inside and not world.obstacles[cell] else None
+
+        assert ros_multiprocess.spin_until(lambda: two_cells_ahead() is not None, 60.0)
+        dropped = two_cells_ahead()
         assert drop.wait_for_service(timeout_sec=5.0)
-        dropped = None
-        if 0 <= row < 8 and 0 <= col < 8 and not world.obstacles[row, col]:
-            future = drop.call_async(DropObstacle.Request(
-                x=(col + 0.5) * 0.5, y=(row + 0.5) * 0.5, size=0.34, height=0.8))
-            assert ros_multiprocess.spin_until(future.done, 5.0) and future.result().success
-            dropped = (row, col, time.monotonic())
-            world.obstacles[row, col] = True
+        x, y = world.centre_of(dropped)
+        future = drop.call_async(DropObstacle.Request(x=x, y=y, size=0.34, height=0.8))
+        assert ros_multiprocess.spin_until(future.done, 5.0) and future.result().success
+        dropped_at = time.monotonic()
+        world.obstacles[dropped] = True
         assert ros_multiprocess.spin_until(
             lambda: statuses[-1].state == CoverageStatus.STATE_DONE, 240.0), statuses[-1]
         final = statuses[-1]
         saved = np.load(tmp_path / 'run.npz')
         from ccpp_planner.game.coverage_game import reachable_cells
         from ccpp_planner.game.grid import VISITED
-        reachable = reachable_cells(world.obstacles, (0, 0))
+        reachable = reachable_cells(world.obstacles, world.cell_of(0.25, 0.25))
         covered = ((saved['states'] == VISITED) & reachable).sum() / reachable.sum()
         assert covered >= 0.95, (covered, final.reason)
         assert final.moves_made <= 120
@@ -109,8 +117,8 @@ def test_closed_loop_covers_the_garden_and_never_enters_an_obstacle_even_a_dropp
             cell = world.cell_of(x, y)
             original = SimWorld.from_file(WORLD, 0.5).obstacles
             assert not original[cell], f'the robot entered obstacle cell {cell}'
-            if dropped and stamp > dropped[2] + 0.5:
-                assert cell != dropped[:2], 'the robot entered the dropped obstacle'
+            if stamp > dropped_at + 0.5:
+                assert cell != dropped, 'the robot entered the dropped obstacle'
     finally:
         codes = stop_nodes(nodes)
     assert codes['planner_node'] == 0, (tmp_path / 'planner_node.log').read_text()[-2000:]

@@ -39,9 +39,8 @@ def yaml_defaults(node_name: str, *parameter_types: type) -> str:
              f'{node_name}:', '  ros__parameters:']
     for parameters_type in parameter_types:
         for spec in parameter_fields(parameters_type):
-            value = yaml.safe_dump(spec.default, default_flow_style=True).strip()
-            value = value[:-4].strip() if value.endswith('\n...') else value.removesuffix('...')
-            lines.append(f'    {spec.name}: {value.strip()}  # {spec.metadata["description"]}')
+            value = yaml.safe_dump([spec.default], default_flow_style=True).strip()[1:-1]
+            lines.append(f'    {spec.name}: {value}  # {spec.metadata["description"]}')
     return '\n'.join(lines) + '\n'
 
 

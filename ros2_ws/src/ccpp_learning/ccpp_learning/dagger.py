@@ -11,8 +11,8 @@ large-margin loss, against a *set* of best moves: a best move's Q-value must bea
 move's by the margin. A tie between two best moves is no error, so the network does not spend
 itself copying the labeller's tie-break.
 
-Labelling costs 4–5 ms a state (four simulated games) and is split over processes; the
-fine-tuning is a few epochs over the labels, a minute on one core.
+Labelling (four simulated games a state) is split over processes; the fine-tuning is a few
+epochs over the labels. Times: docs/training.md.
 """
 
 from concurrent.futures import ProcessPoolExecutor

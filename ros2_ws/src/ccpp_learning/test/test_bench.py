@@ -12,6 +12,7 @@ from ccpp_planner.game.maps import load_scenarios, thesis_episodes
 PLANNER = Path(__file__).resolve().parents[2] / 'ccpp_planner'  # the scenarios ship with it
 
 
+@pytest.mark.slow
 def test_bench_results_replay_and_rank_naive_below_backtracking(tmp_path, capsys):
     code = main(['--maps', 'thesis:60:123', '--out', str(tmp_path), '--curve-maps', '5',
                  '--curve-budgets', '40,150', '--examples', '2'])

@@ -51,6 +51,7 @@ def test_labels_are_the_same_whatever_the_number_of_labelling_processes():
         np.testing.assert_array_equal(a, b)
 
 
+@pytest.mark.slow
 def test_dagger_rounds_teach_the_labeller_and_resume_after_the_last_finished_round(
         tmp_path, capsys):
     args = ['--preset', 'ccpp', '--run-name', 'g', '--runs', str(tmp_path), '--total-steps', '0',

@@ -1,8 +1,9 @@
 """Read a serialized sensor_msgs/PointCloud2 without copying its point data.
 
-rosbags' deserialize_cdr copies the data field: about 2 ms for a 14.7 MB HD720 cloud on one core,
-a tenth of the perception frame. This reader walks the CDR fields (XCDR1, little endian, as rmw
-writes them) and returns the data as a memoryview into the received bytes. It reads only
+rosbags' deserialize_cdr copies the data field, a tenth of the perception frame for an HD720
+cloud (docs/benchmark.md, "Why the per-frame path is hand-written"). This reader walks the CDR
+fields (XCDR1, little endian, as rmw writes them) and returns the data as a memoryview into the
+received bytes. It reads only
 PointCloud2; the bag tools keep rosbags. A test checks it against rosbags on random clouds.
 """
 

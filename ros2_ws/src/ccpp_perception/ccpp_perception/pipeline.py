@@ -13,9 +13,9 @@ Stages, each timed:
 5. ``projection``: classification into ground and obstacles by height, projected onto the grid.
 
 Stages 1 to 3 and RANSAC's scoring are loops compiled with numba (ccpp_perception.voxels): as
-numpy expressions over the 0.9 M points of an HD720 cloud the first two took about 30 ms of the
-frame. open3d's own calls on the same frame cost about 130 ms on one core (see the README's
-perception benchmark).
+numpy expressions over the 0.9 M points of an HD720 cloud the first two took twice the frame
+budget; open3d's own calls are several times slower than this pipeline (docs/benchmark.md,
+section 3).
 """
 
 from dataclasses import dataclass, field
@@ -273,8 +273,8 @@ class ObstacleGridPipeline:
             release(self._slots, self._cells, used)
         isolated = np.flatnonzero(np.isnan(mean_distance))
         if len(isolated):
-            # Buckets of eight voxels, no ring limit: a k-d tree took about 2 ms (1.3 ms to build)
-            # over an HD720 frame's 7 000 centroids; the buckets answer these few in under 1 ms.
+            # Buckets of eight voxels, no ring limit: cheaper than building a k-d tree over an
+            # HD720 frame's centroids for these few (docs/benchmark.md).
             mean_distance[isolated] = mean_neighbour_distance(
                 centroids, isolated, k, 8 * self.config.voxel_size, -1)
         return mean_distance

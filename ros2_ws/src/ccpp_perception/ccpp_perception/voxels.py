@@ -1,16 +1,16 @@
 """The per-point and per-voxel loops of the pipeline, compiled with numba.
 
 An HD720 cloud has 921 600 points. As numpy expressions, range limits, the camera-to-base_link
-transform and the voxel binning were three passes of about 12 ms each (every expression writes a
-0.9 M-element temporary); compiled, each pass is one loop over the points that writes nothing
+transform and the voxel binning were three slow passes (every expression writes a 0.9 M-element
+temporary); compiled, each pass is one loop over the points that writes nothing
 but its result. open3d's voxel_down_sample does the same binning but needs a float64 copy of the
 cloud first. The k nearest neighbours of the voxel centroids are searched on the voxel lattice
 itself, ring by ring, and the few isolated ones in larger buckets: exact, and several times faster
-than building and querying a k-d tree (scipy's cKDTree took 1.3 ms just to build over the
-7 000 centroids of an HD720 frame on this machine).
+than building and querying a k-d tree. The measurements behind each choice are in
+docs/benchmark.md ("Why the per-frame path is hand-written").
 
-The functions are cached on disk (``cache=True``): a process compiles them once (about two
-seconds), later processes load them.
+The functions are cached on disk (``cache=True``): a process compiles them once, later
+processes load them.
 """
 
 from numba import njit
@@ -66,8 +66,8 @@ def crop_packed_points(packed, count, min_range, max_range, rotation, translatio
     """crop_points for `count` points packed four float32 apart (x, y, z, then one more field).
 
     The ZED layout (x, y, z, rgb float32, point_step 16). With the stride fixed, the transform loop
-    has no branch and compiles to vector instructions: about 3 ms for an HD720 cloud instead of
-    about 8 ms for any strides. `base` (3, count) float32 and `kept` (count,) are scratch.
+    has no branch and compiles to vector instructions, well under half the time of the loop for
+    any strides. `base` (3, count) float32 and `kept` (count,) are scratch.
     """
     lo2, hi2 = np.float32(min_range * min_range), np.float32(max_range * max_range)
     r = rotation.astype(np.float32)
@@ -171,7 +171,7 @@ def count_inliers(points, normals, offsets, threshold):
     """Return, per plane (unit `normals` (P, 3), `offsets` (P,)), the `points` within `threshold`.
 
     One pass per plane that writes nothing; as numpy, the (points x planes) distance matrix and
-    its comparison took three passes and about 0.4 ms for RANSAC's 64 planes on 2 000 points.
+    its comparison took three passes.
     """
     counts = np.zeros(normals.shape[0], dtype=np.int64)
     for plane in range(normals.shape[0]):
@@ -301,13 +301,13 @@ def mean_neighbour_distance(points, queries, k, cell_size, max_ring):
     short of that after `max_ring` rings (negative: no limit) gets NaN, for the caller to search
     again with larger cells. Queries in clouds of k or fewer points get NaN too.
 
-    A k-d tree (scipy's cKDTree) took 1.3 ms to build over the 7 000 voxel centroids of an
-    HD720 frame before it answered a single query; the buckets take some 0.05 ms.
+    A k-d tree (scipy's cKDTree) costs more to build over an HD720 frame's voxel centroids than
+    the whole bucket search.
 
     The ring search is lattice_mean_neighbour_distance's, over buckets instead of one slot per
-    voxel. The two are kept apart on purpose: for the common case the slot lookup is faster
-    (3.0 ms against 4.5 ms for all centroids of an HD720 frame), and a ring walk shared through
-    a callback or generator would cost numba more than the repeated lines.
+    voxel. The two are kept apart on purpose: for the common case the slot lookup is faster, and
+    a ring walk shared through a callback or generator would cost numba more than the repeated
+    lines.
     """
     count = points.shape[0]
     result = np.full(queries.shape[0], np.nan)

@@ -1,3 +1,4 @@
+# Generated from the parameter dataclasses (scripts/parameters.py): edit those.
 perception_node:
   ros__parameters:
     cloud_topic: /zed/zed_node/point_cloud/cloud_registered  # PointCloud2 topic (the ZED ROS 2 wrapper default)

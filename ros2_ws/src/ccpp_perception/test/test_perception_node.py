@@ -157,10 +157,14 @@ def test_malformed_clouds_never_crash_the_node_nor_publish_a_grid(
                             fields=fields, data=data)
         raw = serialize_message(cloud)
         assert ros.spin_until(lambda: publisher.publish(raw) or node.clouds_received > 0, 10.0)
-        ros.spin_for(0.05)
         names = {f.name for f in fields if f.datatype == PointField.FLOAT32}
         if node.clouds_rejected:
-            assert not grids, 'a rejected cloud produced a grid'
+            # A usable cloud (stamp 5.000000007) follows on the same publisher: the node handles
+            # clouds in order, so a grid of the rejected one would arrive before its grid.
+            good = small_cloud()
+            assert ros.spin_until(lambda: publisher.publish(good) or bool(grids), 10.0)
+            stamps = {(g.header.stamp.sec, g.header.stamp.nanosec) for g in grids}
+            assert stamps == {(5, 7)}, 'a rejected cloud produced a grid'
         else:
             # Accepted only when usable: float32 x, y, z that fit and enough data.
             assert {'x', 'y', 'z'} <= names and not big_endian and width * height > 0
@@ -169,7 +173,7 @@ def test_malformed_clouds_never_crash_the_node_nor_publish_a_grid(
             points = xyz_view(fields, point_step, width, height, big_endian, data)
             if height == 1:
                 points = points[0]
-            expected = ObstacleGridPipeline(node.params.pipeline).process(points).grid
+            expected = ObstacleGridPipeline(node.pipeline.config).process(points).grid
             assert (grid_array(grids[0]) == expected).all(), "the grid is not the pipeline's"
     finally:
         ros.close()

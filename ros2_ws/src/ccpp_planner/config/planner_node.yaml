@@ -1,9 +1,10 @@
+# Generated from the parameter dataclasses (scripts/parameters.py): edit those.
 planner_node:
   ros__parameters:
-    budget: 150  # movement budget of a run, in moves (cell steps)
-    autostart: false  # start covering without waiting for start_coverage
+    budget: 150  # movement budget of a run, in moves (cell steps); set at run time it becomes the budget of the run in progress
+    autostart: false  # start covering without waiting for start_coverage (a resumed run waits paused all the same)
     model_path: ''  # TorchScript policy; empty: the shipped ccpp model
-    lookahead: false  # decide by one step of rollout over the network (dqn-rollout): fewer moves per cell on small areas, tens of ms a decision on 10 x 10 cells, more on larger maps
+    lookahead: false  # decide by one step of rollout over the network (dqn-rollout): fewer moves per cell, slower decisions (see docs/benchmark.md)
     cell_size: 0.5  # coverage cell edge (m), about the robot size
     map_rows: 40  # coverage map rows (along odom y)
     map_cols: 40  # coverage map columns (along odom x)
@@ -30,4 +31,4 @@ planner_node:
     move_timeout: 20.0  # a move not finished after this long is given up and its target taken as blocked (s)
     state_file: ''  # file the run is saved to; empty: not saved
     save_period: 10.0  # seconds between saves of the run
-    resume: false  # continue the run saved in state_file
+    resume: false  # continue the run saved in state_file (it waits paused for a resume request)

@@ -54,6 +54,7 @@ def test_batched_decisions_are_the_decisions_made_one_game_at_a_time():
     assert len(set(expected)) > 1, 'the six states should not all ask for the same move'
 
 
+@pytest.mark.slow
 def test_rollout_over_the_network_covers_every_reachable_cell_without_a_bump():
     policy = make_policy('dqn-rollout')
     for episode in thesis_episodes(3, seed=2):

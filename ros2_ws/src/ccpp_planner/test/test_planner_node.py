@@ -67,6 +67,7 @@ def no_target_is_a_known_obstacle(node):
     return check
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('lookahead', [False, True])
 def test_shipped_model_covers_a_small_grid_world_without_entering_an_obstacle(ros, lookahead):
     obstacles = np.zeros((6, 6), dtype=bool)
@@ -83,6 +84,7 @@ def test_shipped_model_covers_a_small_grid_world_without_entering_an_obstacle(ro
     assert not any(obstacles[cell] for cell in node.run.counters.path)
 
 
+@pytest.mark.slow
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 10_000))
 def test_a_known_obstacle_is_never_the_target_of_a_move(seed):

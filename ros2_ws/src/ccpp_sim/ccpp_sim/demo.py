@@ -88,12 +88,14 @@ def write_report(out: Path, world: SimWorld, state_file: Path, statuses: list, b
     image[states == OBSTACLE] = (0.85, 0.35, 0.30)
     image[world.obstacles & (states != OBSTACLE)] = (0.2, 0.2, 0.2)
     c = world.cell_size
-    axis.imshow(image, origin='lower', extent=(0, states.shape[1] * c, 0, states.shape[0] * c),
+    # Row 0 is the +y edge (ccpp_planner.game.grid): drawn on top, y grows upwards.
+    rows = states.shape[0]
+    axis.imshow(image, origin='upper', extent=(0, states.shape[1] * c, 0, rows * c),
                 interpolation='nearest')
     for row, col in zip(*np.nonzero(world.obstacles)):
-        axis.add_patch(plt.Rectangle((col * c, row * c), c, c, fill=False, edgecolor='black',
-                                     linewidth=1.5))
-    xy = (path[:, ::-1] + 0.5) * c
+        axis.add_patch(plt.Rectangle((col * c, (rows - 1 - row) * c), c, c, fill=False,
+                                     edgecolor='black', linewidth=1.5))
+    xy = np.array([world.centre_of((int(r), int(k))) for r, k in path])
     axis.plot(xy[:, 0], xy[:, 1], '-', color='tab:blue', linewidth=1.2, label='driven path')
     axis.plot(*xy[0], 'o', color='tab:green', label='start')
     axis.plot(*xy[-1], 's', color='tab:red', label='end')

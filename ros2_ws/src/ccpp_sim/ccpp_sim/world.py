@@ -1,7 +1,8 @@
 """The simulated world: obstacle cells with heights on flat ground, and a differential drive.
 
-Plain numpy, no rclpy. The world frame is odom: cell (row, col) covers x in
-[col * cell_size, (col + 1) * cell_size) and y in [row * cell_size, (row + 1) * cell_size).
+Plain numpy, no rclpy. The world frame is odom, its lower-left corner at (0, 0). The grid follows
+ccpp_planner.game.grid's axes, like the planner's map: row 0 is the +y edge, so cell (row, col)
+covers x in [col, col + 1) * cell_size and y in [rows - 1 - row, rows - row) * cell_size.
 """
 
 from dataclasses import dataclass
@@ -39,7 +40,8 @@ class SimWorld:
         rng = np.random.default_rng(seed)
         obstacles = garden_map(rng, size)
         heights = np.where(obstacles, rng.choice([0.3, 0.8, 1.5], size=obstacles.shape), 0.0)
-        return cls(obstacles, heights, cell_size)
+        # Flipped so that the garden lies in odom as every earlier run of the simulator had it.
+        return cls(np.flipud(obstacles), np.flipud(heights), cell_size)
 
     @classmethod
     def from_file(cls, path: Path, cell_size: float) -> 'SimWorld':
@@ -48,18 +50,25 @@ class SimWorld:
         if path.suffix in ('.yaml', '.yml'):
             from ccpp_planner.game.maps import load_map_server_map, resample_to_cells
             occupied, unknown = resample_to_cells(load_map_server_map(path), cell_size)
-            obstacles = np.flipud(occupied | unknown)  # image row 0 is the top: odom y grows up
+            obstacles = occupied | unknown  # image row 0 is the top: the +y edge, as the grid's
             return cls(obstacles, np.where(obstacles, 1.0, 0.0), cell_size)
         rows = [line.rstrip('\n') for line in path.read_text().splitlines()
                 if line.strip() and not line.startswith(';')]
         width = max(len(r) for r in rows)
-        glyphs = np.array([list(r.ljust(width, '.')) for r in rows])[::-1]  # bottom row = y 0
+        glyphs = np.array([list(r.ljust(width, '.')) for r in rows])  # the top line is +y
         heights = {'#': 1.0, 'T': 1.5, 'b': 0.3, 's': 0.2}
         height = np.vectorize(lambda g: heights.get(g, 0.0))(glyphs)
         return cls(height > 0, height, cell_size)
 
     def cell_of(self, x: float, y: float) -> Tuple[int, int]:
-        return math.floor(y / self.cell_size), math.floor(x / self.cell_size)
+        """Return the (row, col) of odom point (x, y); outside the world too."""
+        rows = self.obstacles.shape[0]
+        return rows - 1 - math.floor(y / self.cell_size), math.floor(x / self.cell_size)
+
+    def centre_of(self, cell: Tuple[int, int]) -> Tuple[float, float]:
+        """Return the odom (x, y) of a cell's centre."""
+        rows = self.obstacles.shape[0]
+        return (cell[1] + 0.5) * self.cell_size, (rows - cell[0] - 0.5) * self.cell_size
 
     def is_blocked(self, x: float, y: float) -> bool:
         """Return whether (x, y) lies in an obstacle cell or outside the world."""
@@ -71,7 +80,9 @@ class SimWorld:
         """Add a square obstacle; return the cells it covers."""
         half = size / 2
         cells = []
-        for row in range(*self._span(y - half, y + half)):
+        rows = self.obstacles.shape[0]
+        for y_index in range(*self._span(y - half, y + half)):
+            row = rows - 1 - y_index
             for col in range(*self._span(x - half, x + half)):
                 if 0 <= row < self.obstacles.shape[0] and 0 <= col < self.obstacles.shape[1]:
                     self.obstacles[row, col] = True
@@ -102,8 +113,8 @@ class SimWorld:
                 start, height = col, self.heights[row, col]
                 while col < cols and self.obstacles[row, col] and self.heights[row, col] == height:
                     col += 1
-                boxes.append((start * c + inset, col * c - inset, row * c + inset,
-                              (row + 1) * c - inset, float(height)))
+                boxes.append((start * c + inset, col * c - inset, (rows - 1 - row) * c + inset,
+                              (rows - row) * c - inset, float(height)))
         width, depth, gap, wall = cols * c, rows * c, 0.3, 0.2
         boxes += [(-gap - wall, -gap, -gap - wall, depth + gap + wall, 0.5),
                   (width + gap, width + gap + wall, -gap - wall, depth + gap + wall, 0.5),

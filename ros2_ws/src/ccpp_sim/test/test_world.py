@@ -13,11 +13,12 @@ def write_world(tmp_path, text):
     return SimWorld.from_file(path, 0.5)
 
 
-def test_text_world_rows_count_up_from_the_bottom_line(tmp_path):
+def test_a_text_world_is_drawn_as_seen_from_above_its_top_line_at_the_largest_y(tmp_path):
     world = write_world(tmp_path, '; a comment\nT..\n...\n..#\n')
     assert world.obstacles.shape == (3, 3)
-    assert world.obstacles[0, 2] and world.heights[0, 2] == 1.0  # '#' on the bottom line
-    assert world.obstacles[2, 0] and world.heights[2, 0] == 1.5  # 'T' on the top line
+    assert world.obstacles[2, 2] and world.heights[2, 2] == 1.0  # '#' on the bottom line
+    assert world.obstacles[0, 0] and world.heights[0, 0] == 1.5  # 'T' on the top line
+    assert world.cell_of(1.2, 0.2) == (2, 2) and world.centre_of((0, 0)) == (0.25, 1.25)
     assert world.is_blocked(1.2, 0.2) and not world.is_blocked(0.2, 0.2)
     assert world.is_blocked(-0.1, 0.2)  # outside the world
 
@@ -33,9 +34,9 @@ def test_boxes_merge_row_runs_sit_inside_their_cells_and_wall_the_border(tmp_pat
 
 def test_a_dropped_obstacle_blocks_the_cells_it_covers(tmp_path):
     world = write_world(tmp_path, '....\n....\n')
-    assert world.drop_obstacle(1.25, 0.75, 0.3, 0.8) == [(1, 2)]
+    assert world.drop_obstacle(1.25, 0.75, 0.3, 0.8) == [(0, 2)]
     assert world.is_blocked(1.25, 0.75)
-    assert world.heights[1, 2] == 0.8
+    assert world.heights[0, 2] == 0.8
 
 
 def test_the_drive_integrates_commands_and_stops_at_obstacles(tmp_path):

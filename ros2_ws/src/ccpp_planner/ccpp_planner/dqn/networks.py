@@ -33,7 +33,7 @@ class EgocentricQNetwork(nn.Module):
     """A multilayer perceptron over the window and the features, with a dueling head (ccpp).
 
     Not convolutional on purpose: on one CPU core a small convolutional trunk made each training
-    update about 15 ms, this one makes it a few ms, and it decides in well under 1 ms.
+    update several times slower (docs/benchmark.md, "Why the per-frame path is hand-written").
     """
 
     def __init__(self, spec: ObservationSpec, hidden: int = 256) -> None:

@@ -109,7 +109,8 @@ class CoverageGames:
             if ((known != UNKNOWN) & (obstacles != (known == OBSTACLE))).any():
                 raise ValueError('known map disagrees with the obstacles where it was sensed')
             self._known[game][inner] = known
-        self.reachable[game] = int(reachable_cells(obstacles, tuple(start)).sum())
+        cell = (int(start[0]), int(start[1]))
+        self.reachable[game] = int(reachable_cells(obstacles, cell).sum())
         self.robot[game] = start
         self._known[game, start[0] + pad, start[1] + pad] = VISITED
         self.moves[game] = self.bumps[game] = self.revisits[game] = 0

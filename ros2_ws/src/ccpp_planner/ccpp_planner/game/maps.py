@@ -153,7 +153,8 @@ def load_map_server_map(yaml_path: Path) -> OccupancyImage:
     occupancy = np.full(p.shape, -1, dtype=np.int8)
     occupancy[p > occupied_thresh] = 1
     occupancy[p < free_thresh] = 0
-    return OccupancyImage(occupancy, resolution, origin)
+    x, y, yaw = (list(origin) + [0.0, 0.0, 0.0])[:3]  # map_server's origin: x, y, yaw
+    return OccupancyImage(occupancy, resolution, (x, y, yaw))
 
 
 def resample_to_cells(image: OccupancyImage, cell_size: float) -> Tuple[np.ndarray, np.ndarray]:

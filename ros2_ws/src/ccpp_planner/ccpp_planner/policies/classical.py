@@ -66,6 +66,7 @@ class BacktrackingPlanner(Policy):
     def act(self, known, robot, budget_left):
         if self.route and (self.route[0] == robot):
             self.route.pop(0)
+        action: Optional[int]
         if self.route and route_still_valid(known, robot, self.route):
             action = action_towards(robot, self.route[0])
         else:

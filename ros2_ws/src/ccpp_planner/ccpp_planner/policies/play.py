@@ -139,7 +139,8 @@ def play_episode(policy: Policy, episode: Episode, radius: int = 2,
     thinking = play_games(game, policies_decide(game, [policy]), on_move=record)
     moves = int(game.moves[0])
     return EpisodeResult(
-        map_id=episode.map_id, start=tuple(episode.start), budget=budget, path=path, moves=moves,
+        map_id=episode.map_id, start=(int(episode.start[0]), int(episode.start[1])),
+        budget=budget, path=path, moves=moves,
         bumps=int(game.bumps[0]), covered=int(game.covered[0]),
         reachable=int(game.reachable[0]), revisits=int(game.revisits[0]),
         reward=total_reward[0], seconds_per_step=thinking / max(moves, 1),

@@ -20,8 +20,7 @@ class RolloutPlanner(Policy):
     lets the base planner play on, with the robot's own sensing window, until that belief is
     covered or the budget is spent. The move whose rollout covers most, with the fewest moves, is
     taken; on a tie the base planner's own move. It needs nothing the robot does not know: four
-    rollouts per decision, 4–5 ms on a 10 x 10 map and 50 ms on the basement map (one core)
-    over warnsdorff-bt, against some 10 µs for the base planner. The base is any registered
+    rollouts per decision (decision times: docs/benchmark.md). The base is any registered
     policy (`options` go to its factory); `dqn-rollout` uses the network with its safety layer.
     """
 

@@ -275,12 +275,13 @@ class CoverageRun:
             self.policy.reset(states, self.robot, self.counters.budget_left)
             self._policy_started = True
         action = self.policy.act(states, self.robot, self.counters.budget_left)
-        target: Optional[Cell] = neighbour(self.robot, action)
+        target = neighbour(self.robot, action)
         if self.is_blocked(target):
             # The safety layer: never a move into a known obstacle or out of the area.
             path = path_to_nearest_unvisited(states, self.robot)
-            target = path[0] if path else None
-            if target is None:
+            if path:
+                target = path[0]
+            else:
                 free = [neighbour(self.robot, a) for a in range(len(ACTION_STEPS))]
                 free = [c for c in free if not self.is_blocked(c)]
                 if not free:
