@@ -66,9 +66,11 @@ def test_warnsdorff_visits_a_dead_end_cell_first_where_the_spiral_drives_on():
     assert warnsdorff.complete and warnsdorff.revisits < spiral.revisits
 
 
-def test_unknown_policy_names_list_the_known_ones():
-    with pytest.raises(KeyError, match='greedy'):
+def test_unknown_policy_names_list_every_known_one_the_learned_ones_too():
+    with pytest.raises(KeyError) as error:
         make_policy('astar')
+    for name in ('greedy', 'warnsdorff-rollout', 'dqn', 'dqn+safety', 'dqn-rollout'):
+        assert name in str(error.value)
 
 
 @pytest.mark.parametrize('name', ['spiral-bt', 'boustrophedon-bt', 'warnsdorff-bt'])
