@@ -41,7 +41,9 @@ def executable_of(name):
 @pytest.mark.slow
 def test_recorded_run_played_into_perception_and_planner_maps_its_obstacles(
         ros_multiprocess, processes, tmp_path):
-    for name, parameters in (('perception_node', {}), ('planner_node', PLANNER)):
+    # The bag's stamps are the recording's: its clock is played too, and the planner runs on it.
+    for name, parameters in (('perception_node', {}),
+                             ('planner_node', dict(PLANNER, use_sim_time=True))):
         processes.append(subprocess.Popen([executable(name)] + ros_arguments(parameters),
                                           stdout=open(tmp_path / f'{name}.log', 'w'),
                                           stderr=subprocess.STDOUT))
@@ -53,7 +55,7 @@ def test_recorded_run_played_into_perception_and_planner_maps_its_obstacles(
         lambda: 'planner_node' in observer.get_node_names()
         and 'perception_node' in observer.get_node_names(), 15.0)
     player = subprocess.Popen(play('--topics', '/zed/zed_node/point_cloud/cloud_registered',
-                                   '/odom', '--wait-for-subscribers', '15'))
+                                   '/odom', '--wait-for-subscribers', '15', '--clock'))
     processes.append(player)
     assert ros_multiprocess.spin_until(lambda: player.poll() is not None, 60.0)
     assert player.returncode == 0
@@ -169,3 +171,68 @@ def test_an_unknown_message_type_is_named_with_its_topic(msgtype):
     from ccpp_sim.play import BagError, message_class
     with pytest.raises(BagError, match='topic /x: unknown message type'):
         message_class('/x', msgtype)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(600)
+def test_a_box_the_camera_cannot_see_is_pushed_against_for_no_longer_than_the_stall_time(
+        ros_multiprocess, tmp_path):
+    stall_timeout = 1.5
+    config = {'sim_node': {'world': str(WORLD)}, 'perception_node': {},
+              'planner_node': dict(PLANNER, stall_timeout=stall_timeout)}
+    nodes = start_nodes(config, tmp_path, dict(os.environ))
+    try:
+        world = SimWorld.from_file(WORLD, 0.5)
+        observer = ros_multiprocess.node('observer')
+        pushing = {'since': None, 'longest': 0.0, 'commanded': 0.0}
+        poses = []
+
+        def on_command(twist):
+            pushing['commanded'] = twist.linear.x
+
+        def on_odometry(m):
+            now = time.monotonic()
+            poses.append((m.pose.pose.position.x, m.pose.pose.position.y,
+                          2 * math.atan2(m.pose.pose.orientation.z, m.pose.pose.orientation.w)))
+            held = pushing['commanded'] > 0.0 and m.twist.twist.linear.x == 0.0
+            if held and pushing['since'] is None:
+                pushing['since'] = now
+            elif not held and pushing['since'] is not None:
+                pushing['longest'] = max(pushing['longest'], now - pushing['since'])
+                pushing['since'] = None
+
+        observer.create_subscription(Twist, 'cmd_vel', on_command, 10)
+        observer.create_subscription(Odometry, '/odom', on_odometry, 50)
+        statuses = []
+        observer.create_subscription(CoverageStatus, 'coverage_status', statuses.append, LATCHED)
+        drop = observer.create_client(DropObstacle, 'sim/drop_obstacle')
+
+        def cell_ahead():
+            # The next cell while the robot drives straight along an axis into it.
+            if pushing['commanded'] <= 0.2 or not poses:
+                return None
+            x, y, yaw = poses[-1]
+            axis = round(yaw / (math.pi / 2)) % 4
+            off_axis = yaw - axis * math.pi / 2
+            if abs(math.atan2(math.sin(off_axis), math.cos(off_axis))) > 0.1:
+                return None
+            cell = neighbour(world.cell_of(x, y), (RIGHT, UP, LEFT, DOWN)[axis])
+            inside = 0 <= cell[0] < 8 and 0 <= cell[1] < 8
+            return cell if inside and not world.obstacles[cell] else None
+
+        assert ros_multiprocess.spin_until(
+            lambda: len(statuses) > 0 and statuses[-1].moves_made >= 3, 120.0)
+        assert ros_multiprocess.spin_until(lambda: cell_ahead() is not None, 60.0)
+        target = cell_ahead()
+        x, y = world.centre_of(target)
+        assert drop.wait_for_service(timeout_sec=5.0)
+        future = drop.call_async(DropObstacle.Request(x=x, y=y, size=0.45, height=0.3))
+        assert ros_multiprocess.spin_until(future.done, 5.0) and future.result().success
+        ros_multiprocess.spin_for(15.0)  # the robot meets the box, stalls, and goes elsewhere
+        assert pushing['since'] is None or time.monotonic() - pushing['since'] < stall_timeout
+        print(f"longest push against the unseen box: {pushing['longest']:.2f} s")
+        assert 0.0 < pushing['longest'] <= 2.0, pushing
+    finally:
+        codes = stop_nodes(nodes)
+    assert codes['planner_node'] == 0, (tmp_path / 'planner_node.log').read_text()[-2000:]
+    assert 'stalled' in (tmp_path / 'planner_node.log').read_text()

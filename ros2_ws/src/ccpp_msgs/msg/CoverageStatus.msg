@@ -16,8 +16,13 @@ uint8 state
 # 'odometry stale for 0.62 s', 'budget spent', 'complete'.
 string reason
 
-# covered_cells / reachable_known_cells, in [0, 1]; 0 while nothing is known.
+# covered_cells / (reachable_known_cells + frontier_cells), in [0, 1]; 0 while nothing is known.
+# It is 1 only when the run is complete: never while a frontier remains.
 float32 coverage_ratio
+
+# True only when no reachable known free cell is unvisited and no frontier remains (the run's
+# "complete"); a run that ends on its budget or boxed in is done but not complete.
+bool complete
 
 # Cells the robot has visited (the start cell included).
 uint32 covered_cells
@@ -27,6 +32,9 @@ uint32 known_free_cells
 
 # Known free cells connected to the robot's cell through known free cells.
 uint32 reachable_known_cells
+
+# The frontier: unknown cells next to a reachable known free cell (still to be seen).
+uint32 frontier_cells
 
 # Moves decided and driven so far (each move is one cell step; a blocked move counts too).
 uint32 moves_made

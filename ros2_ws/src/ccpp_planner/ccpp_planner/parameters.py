@@ -28,6 +28,11 @@ class PlannerParameters:
     map_origin_y: float = parameter(-10.0, 'odom y of the map lower-left corner (m)',
                                     -1e6, 1e6, read_only=True)
     clear_after: int = parameter(3, 'free observations in a row that clear an obstacle', 1, 1000)
+    mark_after: int = parameter(2, 'views in a row with obstacle evidence that mark an obstacle',
+                                1, 100)
+    obstacle_range: float = parameter(2.0, 'obstacle evidence farther than this from the robot '
+                                      'is not taken: stereo depth noise grows with the square '
+                                      'of the range (m)', 0.3, 20.0)
     map_frame: str = parameter('odom', 'frame of the coverage map and path (REP-105)',
                                read_only=True)
     grid_topic: str = parameter('perception/occupancy_grid', 'perception grid input topic',
@@ -61,6 +66,21 @@ class PlannerParameters:
                                     'is taken as blocked (s)', 0.1, 60.0)
     move_timeout: float = parameter(20.0, 'a move not finished after this long is given up and '
                                     'its target taken as blocked (s)', 0.5, 600.0)
+    stall_timeout: float = parameter(1.5, 'a commanded move that makes no odometry progress this '
+                                     'long stops, its target taken as blocked (s)', 0.2, 30.0)
+    blocked_clear_views: int = parameter(10, 'free views in a row that clear a cell blocked by a '
+                                         'stall or a timeout', 1, 1000)
+    base_frame: str = parameter('base_link', 'frame of the perception grids (robot-centred); '
+                                'grids in another frame are dropped', read_only=True)
+    max_grid_cells: int = parameter(250000, 'perception grids with more cells are dropped',
+                                    1, 100000000)
+    grid_crop_radius: float = parameter(6.0, 'perception grid cells farther than this from the '
+                                        'robot are not fused (m)', 0.5, 100.0)
+    max_stamp_skew: float = parameter(1.0, 'messages stamped further than this from the node '
+                                      'clock are dropped (s); replay bags with --clock and '
+                                      'use_sim_time', 0.01, 3600.0)
+    quaternion_tolerance: float = parameter(0.01, 'odometry orientations whose norm is further '
+                                            'than this from 1 are dropped', 1e-6, 0.5)
     state_file: str = parameter('', 'file the run is saved to; empty: not saved', read_only=True)
     save_period: float = parameter(10.0, 'seconds between saves of the run', 0.1, 3600.0)
     resume: bool = parameter(False, 'continue the run saved in state_file (it waits paused for '

@@ -6,9 +6,10 @@ control rate and publishes the Twist it returns on cmd_vel; publishes the run's 
 path; serves start, pause and reset; saves the run atomically so that it can be resumed.
 """
 
+from dataclasses import replace
 import math
 from pathlib import Path
-from typing import Set
+from typing import Optional, Set
 
 from ccpp_msgs.msg import CoverageStatus
 from ccpp_msgs.srv import PauseCoverage, ResetCoverage, StartCoverage
@@ -18,7 +19,6 @@ from nav_msgs.msg import OccupancyGrid, Odometry, Path as PathMessage
 import numpy as np
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.time import Time
 
 from ccpp_common.node_main import run_node
 from ccpp_common.ros_parameters import apply_parameter_changes, declare_parameters
@@ -28,6 +28,8 @@ from ccpp_planner.parameters import PlannerParameters
 from ccpp_planner.policies.registry import make_policy
 from ccpp_planner.runtime.coverage_map import CoverageMap, Pose2D
 from ccpp_planner.runtime.coverage_run import CoverageRun, RunLimits, RunState, STOP, Velocity
+from ccpp_planner.runtime.inputs import (grid_problem, InputLimits, odometry_problem, Problem,
+                                         Rejections)
 from ccpp_planner.runtime.motion import MotionLimits
 from ccpp_planner.runtime.pose_history import PoseHistory
 
@@ -45,7 +47,29 @@ def yaw_of(orientation) -> float:
 
 
 def run_limits(p: PlannerParameters) -> RunLimits:
-    return RunLimits(p.odom_timeout, p.perception_timeout, p.look_timeout, p.move_timeout)
+    return RunLimits(odom_timeout=p.odom_timeout, perception_timeout=p.perception_timeout,
+                     look_timeout=p.look_timeout, move_timeout=p.move_timeout,
+                     stall_timeout=p.stall_timeout, blocked_clear_views=p.blocked_clear_views,
+                     grid_crop_radius=p.grid_crop_radius)
+
+
+def input_limits(p: PlannerParameters) -> InputLimits:
+    return InputLimits(base_frame=p.base_frame, odom_frame=p.map_frame,
+                       max_grid_cells=p.max_grid_cells, max_stamp_skew=p.max_stamp_skew,
+                       quaternion_tolerance=p.quaternion_tolerance)
+
+
+def seconds(stamp) -> float:
+    """Return a builtin_interfaces Time in seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def xyz(vector) -> tuple:
+    return vector.x, vector.y, vector.z
+
+
+def xyzw(quaternion) -> tuple:
+    return quaternion.x, quaternion.y, quaternion.z, quaternion.w
 
 
 def motion_limits(p: PlannerParameters) -> MotionLimits:
@@ -66,7 +90,8 @@ class PlannerNode(Node):
         policy = make_policy('dqn-rollout' if p.lookahead else 'dqn+safety', model=model)
         self.model_path = getattr(policy, 'own', policy).model_path
         coverage_map = CoverageMap(p.map_rows, p.map_cols, p.cell_size, p.map_origin_x,
-                                   p.map_origin_y, p.clear_after)
+                                   p.map_origin_y, p.clear_after, mark_after=p.mark_after,
+                                   obstacle_range=p.obstacle_range)
         self.run = CoverageRun(coverage_map, policy, p.budget, run_limits(p), motion_limits(p))
         resumed = p.resume and p.state_file and Path(p.state_file).is_file()
         if resumed:
@@ -74,6 +99,8 @@ class PlannerNode(Node):
             self.get_logger().info(f'resumed {p.state_file}: {self.run.counters.moves_made} '
                                    f'moves, {len(self.run.counters.path)} path cells; paused')
         self.poses = PoseHistory(p.pose_history)
+        self.input_limits = input_limits(p)
+        self.rejections = Rejections()
         self.last_save = self.now()
         apply_parameter_changes(self, PlannerParameters, lambda: self.params, self.apply)
 
@@ -105,32 +132,70 @@ class PlannerNode(Node):
         self.run.limits = run_limits(params)
         self.run.controller.limits = motion_limits(params)
         self.run.map.clear_after = params.clear_after
+        self.run.map.mark_after = params.mark_after
+        self.run.map.obstacle_range = params.obstacle_range
+        self.input_limits = input_limits(params)
         self.poses.span = params.pose_history
         if 'budget' in changed:
             self.run.counters.budget = params.budget
         self.get_logger().info(f'parameters changed: {", ".join(sorted(changed))}')
 
     # Inputs --------------------------------------------------------------------------------
+    def reject(self, problem: Problem) -> None:
+        """Drop a message: count it under its reason and log it (throttled, with the count)."""
+        count = self.rejections.add(problem)
+        self.get_logger().warning(f'dropped: {problem.reason}: {problem.detail} ({count} '
+                                  'so far)', throttle_duration_sec=2.0)
+
     def on_odometry(self, odometry: Odometry) -> None:
-        position = odometry.pose.pose.position
-        pose = Pose2D(position.x, position.y, yaw_of(odometry.pose.pose.orientation))
-        self.poses.add(Time.from_msg(odometry.header.stamp).nanoseconds * 1e-9, pose)
-        self.run.odometry(pose, self.now())
+        pose, twist = odometry.pose.pose, odometry.twist.twist
+        stamp = seconds(odometry.header.stamp)
+        problem = odometry_problem(odometry.header.frame_id, xyz(pose.position),
+                                   xyzw(pose.orientation), xyz(twist.linear), xyz(twist.angular),
+                                   stamp, self.now(), self.input_limits)
+        if problem:
+            return self.reject(problem)
+        planar = Pose2D(pose.position.x, pose.position.y, yaw_of(pose.orientation))
+        self.poses.add(stamp, planar)
+        self.run.odometry(planar, self.now())
+
+    def grid_cells(self, grid: OccupancyGrid, frame: str) -> Optional[np.ndarray]:
+        """Return a valid grid's cells as a (height, width) array, or None (dropped)."""
+        info = grid.info
+        limits = replace(self.input_limits, base_frame=frame)
+        problem = grid_problem(grid.header.frame_id, info.width, info.height, info.resolution,
+                               len(grid.data), xyz(info.origin.position),
+                               xyzw(info.origin.orientation), seconds(grid.header.stamp),
+                               self.now(), limits)
+        if problem:
+            self.reject(problem)
+            return None
+        return np.frombuffer(grid.data, dtype=np.int8).reshape(info.height, info.width)
 
     def on_grid(self, grid: OccupancyGrid) -> None:
-        pose = self.poses.at(Time.from_msg(grid.header.stamp).nanoseconds * 1e-9)
-        if pose is None:
-            self.get_logger().warning('perception grid with no odometry near its stamp: dropped',
-                                      throttle_duration_sec=5.0)
+        cells = self.grid_cells(grid, self.params.base_frame)
+        if cells is None:
             return
-        info = grid.info
-        cells = np.asarray(grid.data, dtype=np.int8).reshape(info.height, info.width)
-        self.run.perception(cells, info.resolution,
-                            (info.origin.position.x, info.origin.position.y), pose, self.now())
+        pose = self.poses.at(seconds(grid.header.stamp))
+        if pose is None:
+            return self.reject(Problem('grid: no odometry at its stamp',
+                                       'no valid odometry within 0.2 s of the grid stamp'))
+        origin = grid.info.origin.position
+        self.run.perception(cells, grid.info.resolution, (origin.x, origin.y), pose,
+                            self.now())
 
     def on_prior_map(self, prior: OccupancyGrid) -> None:
+        # A latched map is old by nature: its stamp is not checked.
+        limits = replace(self.input_limits, max_stamp_skew=float('inf'))
         info = prior.info
-        cells = np.asarray(prior.data, dtype=np.int8).reshape(info.height, info.width)
+        problem = grid_problem(prior.header.frame_id, info.width, info.height, info.resolution,
+                               len(prior.data), xyz(info.origin.position),
+                               xyzw(info.origin.orientation), 0.0, 0.0,
+                               replace(limits, base_frame=self.params.map_frame))
+        if problem:
+            return self.reject(Problem('prior map: ' + problem.reason.split(': ', 1)[1],
+                                       problem.detail))
+        cells = np.frombuffer(prior.data, dtype=np.int8).reshape(info.height, info.width)
         self.run.bound_by_prior(cells, info.resolution,
                                 (info.origin.position.x, info.origin.position.y))
 
@@ -227,11 +292,19 @@ class PlannerNode(Node):
                                  hardware_id='ccpp',
                                  message=f'{state.name.lower()} {status.reason}'.strip())
         entry.values = [KeyValue(key=k, value=str(v)) for k, v in (
-            ('coverage_ratio', f'{status.coverage_ratio:.3f}'), ('moves_made', status.moves_made),
+            ('coverage_ratio', f'{status.coverage_ratio:.3f}'), ('complete', status.complete),
+            ('frontier_cells', status.frontier_cells), ('moves_made', status.moves_made),
             ('budget_left', status.budget_left), ('model', str(self.model_path)))]
+        inputs = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if self.rejections.total else DiagnosticStatus.OK,
+            name='ccpp_planner: inputs', hardware_id='ccpp',
+            message=f'{self.rejections.total} messages dropped' if self.rejections.total
+            else 'every message valid')
+        inputs.values = [KeyValue(key=f'dropped: {reason}', value=str(count))
+                         for reason, count in sorted(self.rejections.counts.items())]
         array = DiagnosticArray()
         array.header.stamp = stamp
-        array.status = [entry]
+        array.status = [entry, inputs]
         return array
 
     def destroy_node(self) -> None:

@@ -11,6 +11,8 @@ planner_node:
     map_origin_x: -10.0  # odom x of the map lower-left corner (m)
     map_origin_y: -10.0  # odom y of the map lower-left corner (m)
     clear_after: 3  # free observations in a row that clear an obstacle
+    mark_after: 2  # views in a row with obstacle evidence that mark an obstacle
+    obstacle_range: 2.0  # obstacle evidence farther than this from the robot is not taken: stereo depth noise grows with the square of the range (m)
     map_frame: odom  # frame of the coverage map and path (REP-105)
     grid_topic: perception/occupancy_grid  # perception grid input topic
     odom_topic: /odom  # nav_msgs/Odometry input topic
@@ -29,6 +31,13 @@ planner_node:
     position_tolerance: 0.05  # distance to the cell centre that ends a move (m)
     look_timeout: 2.0  # a target cell still unknown this long after facing it is taken as blocked (s)
     move_timeout: 20.0  # a move not finished after this long is given up and its target taken as blocked (s)
+    stall_timeout: 1.5  # a commanded move that makes no odometry progress this long stops, its target taken as blocked (s)
+    blocked_clear_views: 10  # free views in a row that clear a cell blocked by a stall or a timeout
+    base_frame: base_link  # frame of the perception grids (robot-centred); grids in another frame are dropped
+    max_grid_cells: 250000  # perception grids with more cells are dropped
+    grid_crop_radius: 6.0  # perception grid cells farther than this from the robot are not fused (m)
+    max_stamp_skew: 1.0  # messages stamped further than this from the node clock are dropped (s); replay bags with --clock and use_sim_time
+    quaternion_tolerance: 0.01  # odometry orientations whose norm is further than this from 1 are dropped
     state_file: ''  # file the run is saved to; empty: not saved
     save_period: 10.0  # seconds between saves of the run
     resume: false  # continue the run saved in state_file (it waits paused for a resume request)

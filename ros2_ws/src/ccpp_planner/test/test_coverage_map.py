@@ -27,7 +27,8 @@ def test_an_obstacle_ahead_lands_in_the_cell_of_the_move_towards_that_heading():
         cell = neighbour(robot, move)
         cmap = CoverageMap(5, 5, 0.5, 0.0, 0.0)
         grid, resolution, origin = robot_grid(100)
-        cmap.fuse_grid(grid, resolution, origin, Pose2D(1.25, 1.25, yaw))
+        for _ in range(2):  # mark_after: two views in a row
+            cmap.fuse_grid(grid, resolution, origin, Pose2D(1.25, 1.25, yaw))
         assert cmap.states[cell] == OBSTACLE, (yaw, cmap.states)
         assert cmap.states[2, 2] == FREE
 
@@ -35,7 +36,8 @@ def test_an_obstacle_ahead_lands_in_the_cell_of_the_move_towards_that_heading():
 def test_repeated_free_observations_clear_a_moved_obstacle():
     cmap = CoverageMap(5, 5, 0.5, 0.0, 0.0, clear_after=3)
     pose = Pose2D(1.25, 1.25, 0.0)
-    cmap.fuse_grid(*robot_grid(100), pose)
+    for _ in range(2):
+        cmap.fuse_grid(*robot_grid(100), pose)
     for seen in range(3):
         assert cmap.states[2, 3] == OBSTACLE
         cmap.fuse_grid(*robot_grid(0), pose)
@@ -45,7 +47,8 @@ def test_repeated_free_observations_clear_a_moved_obstacle():
 def test_a_thin_strip_seen_free_never_clears_an_obstacle():
     cmap = CoverageMap(5, 5, 0.5, 0.0, 0.0, clear_after=3)
     pose = Pose2D(1.25, 1.25, 0.0)
-    cmap.fuse_grid(*robot_grid(100), pose)
+    for _ in range(2):
+        cmap.fuse_grid(*robot_grid(100), pose)
     grid, resolution, origin = robot_grid(0)
     grid[:] = -1
     grid[13:17, 18] = 0  # one 0.1 m column (x 0.3-0.4 m) at the near edge of the cell ahead
@@ -79,7 +82,8 @@ def test_one_stray_obstacle_point_in_a_sliver_seen_at_the_edge_does_not_block_a_
         # x = 0.25 m, so only its first 0.1 m column of grid cells (4 of its 25) is in view.
         grid[13:17, 15:18] = 0
         grid[13:13 + stray, 17] = 100
-        cmap.fuse_grid(grid, 0.1, (-1.5, -1.5), Pose2D(1.25, 1.25, 0.0))
+        for _ in range(2):
+            cmap.fuse_grid(grid, 0.1, (-1.5, -1.5), Pose2D(1.25, 1.25, 0.0))
         assert (cmap.states[2, 3] == OBSTACLE) == blocked, (stray, cmap.states)
 
 
@@ -110,3 +114,30 @@ def test_a_prior_map_bounds_the_area_to_its_free_cells():
     expected[2:, :2] = FREE
     assert (cmap.states == expected).all()
     assert cmap.outside.sum() == 12
+
+
+def test_obstacle_evidence_in_one_view_only_marks_nothing():
+    # A flying pixel or a slightly tilted ground fit puts points in one view; a real obstacle is
+    # in the next view too.
+    cmap = CoverageMap(5, 5, 0.5, 0.0, 0.0)
+    pose = Pose2D(1.25, 1.25, 0.0)
+    cmap.fuse_grid(*robot_grid(100), pose)
+    cmap.fuse_grid(*robot_grid(0), pose)
+    cmap.fuse_grid(*robot_grid(100), pose)
+    assert cmap.states[2, 3] == FREE
+    cmap.fuse_grid(*robot_grid(100), pose)
+    assert cmap.states[2, 3] == OBSTACLE
+
+
+def test_obstacle_evidence_beyond_the_obstacle_range_neither_marks_nor_frees_a_cell():
+    # 2.3-2.7 m ahead: stereo noise smears faces into the next cell at that range, view after
+    # view. The cell keeps its state; nearer, the same evidence marks it.
+    cmap = CoverageMap(5, 10, 0.5, 0.0, 0.0, obstacle_range=2.0)
+    grid, resolution, origin = robot_grid(100, ahead=(2.3, 2.7), size=60)
+    for _ in range(5):
+        cmap.fuse_grid(grid, resolution, origin, Pose2D(0.25, 1.25, 0.0))
+    assert cmap.states[2, 5] == UNKNOWN and cmap.states[2, 1] == FREE
+    nearer, resolution, origin = robot_grid(100, ahead=(1.8, 2.2), size=60)
+    for _ in range(2):  # the same place, 0.5 m nearer
+        cmap.fuse_grid(nearer, resolution, origin, Pose2D(0.75, 1.25, 0.0))
+    assert cmap.states[2, 5] == OBSTACLE

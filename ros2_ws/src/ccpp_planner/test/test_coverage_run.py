@@ -92,9 +92,9 @@ def test_a_move_not_finished_within_the_move_timeout_is_given_up_and_its_cell_bl
     run, pose = make_run()
     run.start()
     run.control(0.0)
-    for now in (5.0, 20.0):
-        feed(run, pose, now)  # the robot does not get anywhere
-        assert run.control(now).velocity != STOP
+    for now in range(1, 21):  # it moves to and fro (no stall), but never gets there
+        feed(run, Pose2D(1.5 + 0.04 * (now % 2), 1.5, 0.0), float(now))
+        assert run.control(float(now)).velocity != STOP, now
     feed(run, pose, 20.01)
     decision = run.control(20.01)
     assert decision.velocity == STOP and run.map.states[1, 2] == OBSTACLE
@@ -196,3 +196,66 @@ def test_a_run_file_of_another_version_is_refused_naming_the_file(tmp_path):
     np.savez(path, version=1, counters=np.zeros(4), path=np.zeros((0, 2)), **run.map.to_state())
     with pytest.raises(ValueError, match='old.npz: version 1'):
         run.load(path)
+
+
+def test_a_commanded_move_that_makes_no_progress_stops_after_the_stall_time():
+    run, pose = make_run()
+    run.start()
+    assert run.control(0.0).velocity.linear > 0
+    for now in (0.5, 1.0, 1.5):  # odometry fresh, but the robot does not move: a box holds it
+        feed(run, pose, now)
+        assert run.control(now).velocity != STOP
+    feed(run, pose, 1.51)
+    decision = run.control(1.51)
+    assert decision.velocity == STOP and run.target is None
+    assert run.map.states[1, 2] == OBSTACLE and 'stalled' in decision.events[0].text
+
+
+def test_progress_of_a_few_centimetres_is_no_stall():
+    run, pose = make_run()
+    run.start()
+    run.control(0.0)
+    for step in range(1, 8):  # 4 cm every 0.5 s: slow, but moving
+        feed(run, Pose2D(1.5 + 0.04 * step, 1.5, 0.0), 0.5 * step)
+        assert run.control(0.5 * step).velocity != STOP, step
+    assert run.target == (1, 2)
+
+
+def test_a_cell_blocked_by_a_stall_is_cleared_only_after_many_free_views():
+    cmap = CoverageMap(3, 3, 1.0, 0.0, 0.0, clear_after=3)
+    cmap.states[:] = FREE
+    cmap.mark_blocked((1, 2), free_views_to_clear=10)
+    grid = np.zeros((30, 30), dtype=np.int8)  # all free around the robot in (1, 1)
+    for view in range(9):
+        cmap.fuse_grid(grid, 0.1, SEEN_ORIGIN, Pose2D(1.5, 1.5, 0.0))
+        assert cmap.states[1, 2] == OBSTACLE, view
+    cmap.fuse_grid(grid, 0.1, SEEN_ORIGIN, Pose2D(1.5, 1.5, 0.0))
+    assert cmap.states[1, 2] == FREE
+
+
+def test_the_status_is_never_complete_nor_at_full_ratio_while_a_frontier_remains():
+    run = CoverageRun(CoverageMap(3, 3, 1.0, 0.0, 0.0), Always(RIGHT), 10, LIMITS)
+    status = run.status()
+    assert status['coverage_ratio'] == 0.0 and not status['complete']  # nothing known yet
+    run.odometry(Pose2D(1.5, 1.5, 0.0), 0.0)  # start-up: one cell known, visited
+    status = run.status()
+    assert status['covered_cells'] == 1 and status['frontier_cells'] == 4
+    assert status['coverage_ratio'] == pytest.approx(1 / 5) and not status['complete']
+    run.map.states[:, :2] = VISITED  # mid-run: two columns covered, the third unknown
+    status = run.status()
+    assert status['frontier_cells'] == 3 and status['coverage_ratio'] == pytest.approx(6 / 9)
+    assert not status['complete']
+    run.map.states[:, 2] = OBSTACLE  # the end: the rest was seen to be obstacles
+    status = run.status()
+    assert status['complete'] and status['coverage_ratio'] == 1.0
+    assert status['frontier_cells'] == 0
+
+
+def test_a_huge_perception_grid_is_cropped_to_the_robot_neighbourhood():
+    from ccpp_planner.runtime.coverage_map import crop_grid
+    grid = np.zeros((5000, 5000), dtype=np.int8)
+    cropped, origin = crop_grid(grid, 0.1, (-250.0, -250.0), 6.0)
+    assert cropped.shape == (120, 120) and origin == pytest.approx((-6.0, -6.0))
+    assert np.shares_memory(cropped, grid)
+    empty, _ = crop_grid(grid, 0.1, (100.0, 100.0), 6.0)
+    assert empty.size == 0

@@ -5,11 +5,16 @@ import sys
 
 from ccpp_msgs.msg import CoverageStatus
 from ccpp_msgs.srv import PauseCoverage, ResetCoverage, StartCoverage
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Twist
 from hypothesis import given, HealthCheck, settings, strategies as st
+from nav_msgs.msg import OccupancyGrid, Odometry
 import numpy as np
 import pytest
+from rclpy.duration import Duration
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.time import Time
 
 from ccpp_planner.dqn.policy_file import PolicyFileError
 from ccpp_planner.game.grid import OBSTACLE
@@ -196,3 +201,185 @@ def test_a_missing_or_corrupt_model_file_stops_start_up_naming_the_file(ros, tmp
     (tmp_path / 'corrupt.json').write_text(shipped.read_text())
     with pytest.raises(PolicyFileError, match='corrupt.pt is not a readable TorchScript'):
         planner(ros, model_path=str(corrupt))
+
+
+def bad_grids(world, stamp):
+    """Return (reason, grid) pairs, each grid invalid in one way."""
+    def grid(**changes):
+        message = world.sensor_grid(stamp)
+        for field, value in changes.items():
+            target, name = (message.info, field) if field != 'frame_id' else (
+                message.header, 'frame_id')
+            setattr(target, name, value)
+        return message
+    far = world.node.get_clock().now().to_msg()
+    far.sec -= 86400
+    short = grid()
+    short.data = short.data[:-1]
+    large = grid(width=40, height=40)  # more than the test's max_grid_cells of 700
+    large.data = [0] * 1600
+    rotated = grid()
+    rotated.info.origin.orientation.z, rotated.info.origin.orientation.w = 0.7071, 0.7071
+    return [('grid: data length', short),
+            ('grid: too large', large),
+            ('grid: rotated', rotated),
+            ('grid: resolution', grid(resolution=0.0)),
+            ('grid: resolution', grid(resolution=-0.1)),
+            ('grid: resolution', grid(resolution=float('nan'))),
+            ('grid: empty', grid(width=0)),
+            ('grid: wrong frame', grid(frame_id='map')),
+            ('grid: stamp off the clock', world.sensor_grid(far))]
+
+
+def test_invalid_grids_are_dropped_counted_and_never_count_as_fresh_perception(ros):
+    world = GridWorld(ros, np.zeros((6, 6), dtype=bool), start=(0, 0))
+    world.publishing_grids = False
+    node = planner(ros, autostart=True, max_grid_cells=700)  # the world's grids have 676 cells
+    diagnostics = []
+    ros.node('diagnostics_listener').create_subscription(
+        DiagnosticArray, '/diagnostics', diagnostics.append, 10)
+    bad = world.node.create_publisher(OccupancyGrid, 'perception/occupancy_grid', 10)
+    expected = {reason for reason, _ in bad_grids(world, world.node.get_clock().now().to_msg())}
+    sent = [0]
+
+    def send_bad():  # one at a time: the planner's queue keeps the last five
+        world.publish()
+        grids = bad_grids(world, world.node.get_clock().now().to_msg())
+        bad.publish(grids[sent[0] % len(grids)][1])
+        sent[0] += 1
+
+    assert run(ros, world, node, until=lambda: (
+        send_bad() or expected <= set(node.rejections.counts)), limit=10.0), (
+        node.rejections.counts)
+    run(ros, world, node, seconds=1.0)
+    assert node.run.state == RunState.STOPPED and 'perception stale (none)' in node.run.reason
+    assert all(command == (0.0, 0.0) for command in world.commands), 'it moved on garbage'
+    assert ros.spin_until(lambda: any(
+        value.key == 'dropped: grid: wrong frame' for array in diagnostics
+        for status in array.status for value in status.values), 5.0)
+
+
+def bad_odometry(world):
+    """Return (reason, Odometry) pairs, each message invalid in one way."""
+    def odometry(position=None, orientation=None, frame='odom', day_off=False):
+        message = Odometry()
+        stamp = world.node.get_clock().now().to_msg()
+        stamp.sec -= 86400 if day_off else 0
+        message.header.stamp, message.header.frame_id = stamp, frame
+        position = position or (world.x, world.y)
+        message.pose.pose.position.x, message.pose.pose.position.y = position
+        (message.pose.pose.orientation.x, message.pose.pose.orientation.y,
+         message.pose.pose.orientation.z, message.pose.pose.orientation.w) = (
+            orientation or (0.0, 0.0, 0.0, 1.0))
+        return message
+    nan, inf = float('nan'), float('inf')
+    spinning = odometry()
+    spinning.twist.twist.angular.z = nan
+    return [('odometry: not finite', odometry(position=(nan, 0.25))),
+            ('odometry: not finite', spinning),
+            ('odometry: not finite', odometry(position=(inf, 0.25))),
+            ('odometry: quaternion', odometry(orientation=(0.0, 0.0, 0.0, 0.0))),
+            ('odometry: quaternion', odometry(orientation=(nan, 0.0, 0.0, 1.0))),
+            ('odometry: quaternion', odometry(orientation=(0.0, 0.0, 0.0, 3.0))),
+            ('odometry: wrong frame', odometry(frame='map')),
+            ('odometry: stamp off the clock', odometry(day_off=True))]
+
+
+def test_invalid_odometry_is_dropped_counted_and_never_moves_the_robot(ros):
+    world = GridWorld(ros, np.zeros((6, 6), dtype=bool), start=(0, 0))
+    world.publishing_odometry = False
+    node = planner(ros, autostart=True)
+    bad = world.node.create_publisher(Odometry, '/odom', 50)
+    expected = {reason for reason, _ in bad_odometry(world)}
+    sent = [0]
+
+    def send_bad():
+        world.publish()
+        messages = bad_odometry(world)
+        bad.publish(messages[sent[0] % len(messages)][1])
+        sent[0] += 1
+
+    assert run(ros, world, node, until=lambda: (
+        send_bad() or expected <= set(node.rejections.counts)), limit=10.0), (
+        node.rejections.counts)
+    run(ros, world, node, seconds=1.0)
+    assert node.run.state == RunState.STOPPED and 'odometry stale (none)' in node.run.reason
+    assert node.run.robot is None, 'no cell was taken from invalid odometry'
+    assert all(command == (0.0, 0.0) for command in world.commands)
+
+
+finite = st.floats(-1e3, 1e3)
+anything = st.one_of(finite, st.sampled_from([float('nan'), float('inf'), -float('inf'), 0.0]))
+
+
+@pytest.mark.slow
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(width=st.integers(0, 60), height=st.integers(0, 60), resolution=anything,
+       extra=st.integers(-3, 3), frame=st.sampled_from(['base_link', 'map', '']),
+       skew=st.sampled_from([0.0, 0.5, 5.0, -86400.0]), x=anything, y=anything,
+       q=st.tuples(anything, anything, anything, anything),
+       odom_frame=st.sampled_from(['odom', 'map']))
+def test_arbitrary_inputs_never_raise_and_only_valid_ones_can_move_the_robot(
+        width, height, resolution, extra, frame, skew, x, y, q, odom_frame):
+    from conftest import RosHarness
+    ros = RosHarness()
+    try:
+        node = planner(ros, autostart=True)
+        sender = ros.node('fuzzer')
+        commands = []
+        sender.create_subscription(Twist, 'cmd_vel', lambda t: commands.append(
+            (t.linear.x, t.angular.z)), 50)
+        grids = sender.create_publisher(OccupancyGrid, 'perception/occupancy_grid', 10)
+        odometry = sender.create_publisher(Odometry, '/odom', 10)
+        stamp = sender.get_clock().now()
+        for _ in range(5):
+            stamp_msg = ((stamp + Duration(seconds=skew)) if skew > -1000 else Time(
+                seconds=1)).to_msg()
+            message = Odometry()
+            message.header.stamp, message.header.frame_id = stamp_msg, odom_frame
+            message.pose.pose.position.x, message.pose.pose.position.y = x, y
+            o = message.pose.pose.orientation
+            o.x, o.y, o.z, o.w = q
+            odometry.publish(message)
+            grid = OccupancyGrid()
+            grid.header.stamp, grid.header.frame_id = stamp_msg, frame
+            grid.info.width, grid.info.height, grid.info.resolution = width, height, resolution
+            grid.info.origin.orientation.w = 1.0
+            grid.data = [0] * max(0, width * height + extra)
+            grids.publish(grid)
+            ros.spin_for(0.05)
+        ros.spin_for(0.3)
+        moving = [c for c in commands if c != (0.0, 0.0)]
+        if moving:
+            assert node.run.last_odometry is not None and node.run.last_perception is not None
+        assert all(np.isfinite(c).all() for c in commands)
+    finally:
+        ros.close()
+
+
+def test_a_resumed_run_waits_paused_even_with_autostart(ros, tmp_path):
+    state_file = tmp_path / 'run.npz'
+    world = GridWorld(ros, np.zeros((6, 6), dtype=bool), start=(0, 0))
+    node = planner(ros, autostart=True, state_file=str(state_file))
+    assert run(ros, world, node, until=lambda: node.run.counters.moves_made >= 2)
+    ros.executor.remove_node(node)
+    ros.nodes.remove(node)
+    node.destroy_node()
+    again = planner(ros, state_file=str(state_file), resume=True, autostart=True)
+    run(ros, world, again, seconds=0.3)  # what the first node sent before it stopped arrives
+    commands = len(world.commands)
+    run(ros, world, again, seconds=1.0)
+    assert again.run.state == RunState.PAUSED
+    assert all(c == (0.0, 0.0) for c in world.commands[commands:])
+
+
+def test_the_status_at_start_up_is_neither_complete_nor_at_full_coverage(ros):
+    world = GridWorld(ros, np.zeros((6, 6), dtype=bool), start=(0, 0))
+    node = planner(ros)
+    statuses = []
+    ros.node('status_listener').create_subscription(CoverageStatus, 'coverage_status',
+                                                    statuses.append, LATCHED)
+    run(ros, world, node, seconds=1.0)
+    assert len(statuses) >= 5
+    assert all(not s.complete and s.coverage_ratio < 1.0 for s in statuses)
+    assert statuses[-1].frontier_cells > 0

@@ -118,8 +118,13 @@ def write_report(out: Path, world: SimWorld, state_file: Path, statuses: list, b
     figure.savefig(out / 'coverage_over_time.png', dpi=120)
     plt.close(figure)
 
+    last = statuses[-1][1] if statuses else None
+    says_complete = bool(last is not None and last.complete)
+    truly_complete = covered == int(reachable.sum())
     summary = {
         'coverage_of_reachable_cells': covered / int(reachable.sum()),
+        'planner_says_complete': says_complete,
+        'claim_matches_ground_truth': says_complete == truly_complete,
         'covered_cells': covered, 'reachable_cells': int(reachable.sum()),
         'planner_coverage_ratio': float(statuses[-1][1].coverage_ratio) if statuses else 0.0,
         'final_state': int(statuses[-1][1].state) if statuses else None,
@@ -129,6 +134,10 @@ def write_report(out: Path, world: SimWorld, state_file: Path, statuses: list, b
         'sim_collisions_logged': collisions, 'bag': str(bag),
     }
     (out / 'summary.json').write_text(json.dumps(summary, indent=2))
+    if says_complete != truly_complete:
+        print(f'ccpp-demo: the planner says {"complete" if says_complete else "not complete"}, '
+              f'but the simulator counts {covered} of {int(reachable.sum())} reachable cells '
+              'covered', file=sys.stderr)
     return summary
 
 

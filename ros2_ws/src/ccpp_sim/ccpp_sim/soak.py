@@ -17,7 +17,7 @@ from typing import Optional, Sequence
 from ccpp_sim.closed_loop import executable, ros_arguments
 
 PLANNER = {'map_rows': 8, 'map_cols': 8, 'map_origin_x': 0.0, 'map_origin_y': 0.0,
-           'autostart': True, 'budget': 100000}
+           'autostart': True, 'budget': 100000, 'use_sim_time': True}  # the bag's --clock
 
 
 def rss_mb(pid: int) -> float:
@@ -57,7 +57,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         executor.spin_once(timeout_sec=0.1)
     before = {name: rss_mb(p.pid) for name, p in nodes.items()}
     player = subprocess.Popen([sys.executable, '-m', 'ccpp_sim.play', str(args.bag), '--loop',
-                               '--loops', str(args.passes), '--no-progress',
+                               '--loops', str(args.passes), '--no-progress', '--clock',
                                '--topics', '/zed/zed_node/point_cloud/cloud_registered',
                                '/odom'], env=env, stdout=subprocess.PIPE, text=True)
     began = time.monotonic()

@@ -18,7 +18,6 @@ from typing import Optional, Tuple
 import numpy as np
 
 from ccpp_planner.game.grid import Cell, FREE, OBSTACLE, UNKNOWN, VISITED
-from ccpp_planner.game.search import path_to_nearest_unvisited
 
 
 @dataclass(frozen=True)
@@ -30,21 +29,42 @@ class Pose2D:
     yaw: float
 
 
+def crop_grid(grid: np.ndarray, resolution: float, origin: Tuple[float, float],
+              radius: float) -> Tuple[np.ndarray, Tuple[float, float]]:
+    """Return the part of a robot-centred grid within `radius` of base_link, and its origin.
+
+    A view, no copy: whatever the grid's size, the per-cell work after it is bounded.
+    """
+    height, width = grid.shape
+    first_col = max(0, math.ceil((-radius - origin[0]) / resolution - 0.5))
+    last_col = min(width - 1, math.floor((radius - origin[0]) / resolution - 0.5))
+    first_row = max(0, math.ceil((-radius - origin[1]) / resolution - 0.5))
+    last_row = min(height - 1, math.floor((radius - origin[1]) / resolution - 0.5))
+    if last_col < first_col or last_row < first_row:
+        return grid[:0, :0], origin
+    return (grid[first_row:last_row + 1, first_col:last_col + 1],
+            (origin[0] + first_col * resolution, origin[1] + first_row * resolution))
+
+
 class CoverageMap:
     """Coverage states of a rows x cols area with square cells of `cell_size` metres."""
 
     def __init__(self, rows: int, cols: int, cell_size: float, origin_x: float, origin_y: float,
                  clear_after: int = 3, obstacle_fraction: float = 0.1,
-                 free_fraction: float = 0.5) -> None:
+                 free_fraction: float = 0.5, mark_after: int = 2,
+                 obstacle_range: float = 2.0) -> None:
         if rows <= 0 or cols <= 0 or cell_size <= 0:
             raise ValueError('coverage map needs rows, cols and cell_size > 0')
         self.rows, self.cols, self.cell_size = rows, cols, cell_size
         self.origin_x, self.origin_y = origin_x, origin_y
         self.clear_after = clear_after
+        self.mark_after = mark_after
+        self.obstacle_range = obstacle_range
         self.obstacle_fraction = obstacle_fraction
         self.free_fraction = free_fraction
         self.states = np.full((rows, cols), UNKNOWN, dtype=np.uint8)
         self.free_streak = np.zeros((rows, cols), dtype=np.int32)
+        self.hit_streak = np.zeros((rows, cols), dtype=np.int32)
         self.outside = np.zeros((rows, cols), dtype=bool)
 
     def cell_of(self, x: float, y: float) -> Optional[Cell]:
@@ -106,6 +126,13 @@ class CoverageMap:
         observation when at least `free_fraction` of its area was seen, and `clear_after` of
         those in a row clear an obstacle. A thin strip seen at the edge of an obstacle cell (a
         camera cannot see right in front of it) never clears it.
+
+        Obstacle evidence counts within `obstacle_range` of the robot only, and marks a cell after
+        `mark_after` views in a row. Farther away, stereo depth noise (it grows with the square
+        of the range) smears an obstacle's face into the next cell in view after view; a cell
+        with obstacle points beyond the range is left as it is, neither free nor an obstacle.
+        Nearer, a stray point or two (a flying pixel, a ground plane fitted slightly tilted) is
+        in one view only.
         """
         rows, cols = np.nonzero(grid >= 0)
         if len(rows) == 0:
@@ -122,9 +149,12 @@ class CoverageMap:
                   & (cell_cols < self.cols))
         flat = cell_rows[inside] * self.cols + cell_cols[inside]
         blocked = grid[rows[inside], cols[inside]] == 100
+        near = np.hypot(local_x[inside], local_y[inside]) <= self.obstacle_range
         size = self.rows * self.cols
         observed = np.bincount(flat, minlength=size).reshape(self.rows, self.cols)
-        hits = np.bincount(flat, blocked, minlength=size).reshape(self.rows, self.cols)
+        hits = np.bincount(flat, blocked & near, minlength=size).reshape(self.rows, self.cols)
+        far_hits = np.bincount(flat, blocked & ~near, minlength=size).reshape(self.rows,
+                                                                              self.cols)
         seen = observed > 0
         area = (self.cell_size / resolution) ** 2
         # Evidence is weighed against at least half a cell: one stray point in a sliver seen at
@@ -132,12 +162,17 @@ class CoverageMap:
         # not block a whole cell; two do.
         weighed = np.maximum(observed, self.free_fraction * area)
         obstacle = seen & (hits > 0) & (hits >= self.obstacle_fraction * weighed)
-        free = seen & (hits == 0)
+        free = seen & (hits == 0) & (far_hits == 0)
         seen_free = free & (observed >= self.free_fraction * area)
         self.free_streak[obstacle | (free & ~seen_free)] = 0
         self.free_streak[seen_free] += 1
+        self.hit_streak[free] = 0
+        self.hit_streak[obstacle] += 1
         states = self.states
-        states[obstacle & (states != VISITED)] = OBSTACLE
+        # A stray point or two (a flying pixel, a ground plane fitted a little tilted) is in one
+        # view only; a real obstacle is in every view of it: `mark_after` views in a row mark it.
+        marked = obstacle & (self.hit_streak >= self.mark_after)
+        states[marked & (states != VISITED)] = OBSTACLE
         clear = seen_free & (states == OBSTACLE) & (self.free_streak >= self.clear_after)
         states[clear] = FREE
         states[free & (states == UNKNOWN)] = FREE
@@ -150,35 +185,46 @@ class CoverageMap:
         self.free_streak[cell] = 0
         return bool(first)
 
-    def counts(self, robot: Optional[Cell]) -> dict:
-        """Return the covered, known free and reachable-known cell counts of CoverageStatus."""
+    def reachable(self, robot: Optional[Cell]) -> np.ndarray:
+        """Return the known free (or visited) cells connected to the robot's cell through them."""
         from scipy import ndimage
         open_cells = (self.states == FREE) | (self.states == VISITED)
-        reachable = 0
-        if robot is not None and open_cells[robot]:
-            labels, _ = ndimage.label(open_cells)
-            reachable = int((labels == labels[robot]).sum())
-        return {'covered_cells': int((self.states == VISITED).sum()),
-                'known_free_cells': int(open_cells.sum()),
-                'reachable_known_cells': reachable}
-
-    def is_complete(self, robot: Cell) -> bool:
-        """Return whether no reachable known free cell is unvisited and no frontier is left."""
-        return (path_to_nearest_unvisited(self.states, robot) is None
-                and not self._frontier_reachable(robot))
-
-    def _frontier_reachable(self, robot: Cell) -> bool:
-        from scipy import ndimage
-        open_cells = (self.states == FREE) | (self.states == VISITED)
+        if robot is None or not open_cells[robot]:
+            return np.zeros_like(open_cells)
         labels, _ = ndimage.label(open_cells)
-        mine = labels == labels[robot]
-        unknown = self.states == UNKNOWN
+        return labels == labels[robot]
+
+    def frontier(self, robot: Optional[Cell]) -> np.ndarray:
+        """Return the unknown cells next to a reachable known cell: what is still to be seen."""
+        mine = self.reachable(robot)
         near = np.zeros_like(mine)
         near[1:] |= mine[:-1]
         near[:-1] |= mine[1:]
         near[:, 1:] |= mine[:, :-1]
         near[:, :-1] |= mine[:, 1:]
-        return bool((unknown & near).any())
+        return near & (self.states == UNKNOWN)
+
+    def counts(self, robot: Optional[Cell]) -> dict:
+        """Return the cell counts of CoverageStatus: covered, known free, reachable, frontier."""
+        reachable = self.reachable(robot)
+        return {'covered_cells': int((self.states == VISITED).sum()),
+                'known_free_cells': int(((self.states == FREE) | (self.states == VISITED)).sum()),
+                'reachable_known_cells': int(reachable.sum()),
+                'frontier_cells': int(self.frontier(robot).sum())}
+
+    def is_complete(self, robot: Cell) -> bool:
+        """Return whether no reachable known free cell is unvisited and no frontier is left."""
+        reachable = self.reachable(robot)
+        return not (reachable & (self.states == FREE)).any() and not self.frontier(robot).any()
+
+    def mark_blocked(self, cell: Cell, free_views_to_clear: int) -> None:
+        """Take `cell` as an obstacle on the robot's own evidence (a stall, a timeout).
+
+        It is cleared like any obstacle, by free observations in a row, but only after
+        `free_views_to_clear` of them: the evidence was the robot's, not the camera's.
+        """
+        self.states[cell] = OBSTACLE
+        self.free_streak[cell] = self.clear_after - free_views_to_clear
 
     def to_state(self) -> dict:
         """Return what a restart needs, as arrays and numbers."""

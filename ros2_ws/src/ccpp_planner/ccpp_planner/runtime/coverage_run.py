@@ -14,7 +14,16 @@ the `Velocity` it returns; it never edits the run's state. Every rule lives here
   `perception_timeout` stops the robot (state STOPPED) until both are fresh again;
 * pause and resume, on request;
 * dynamic-obstacle stop: an obstacle seen in the target cell stops the move, and the next move is
-  decided on the new map.
+  decided on the new map;
+* stall stop: while a move is commanded and odometry shows no progress for `stall_timeout`
+  (something the camera cannot see, inside its minimum range, holds the robot), the robot stops
+  and the target cell is taken as blocked on that evidence; perception can clear it again, after
+  `blocked_clear_views` free views of it.
+
+A target cell is not looked at again before it is entered, however long ago it was seen: the robot
+turns to face its target before driving, so the camera sees the target cell on the way in, and a
+change there stops the move (dynamic-obstacle stop). What the camera cannot see at the end of the
+approach, nearer than its minimum range, the stall stop catches.
 
 The run ends DONE when no reachable known cell is unvisited and no frontier is left
 ("complete"), when the budget is spent, or when the robot is boxed in.
@@ -22,6 +31,7 @@ The run ends DONE when no reachable known cell is unvisited and no frontier is l
 
 from dataclasses import dataclass, field
 from enum import IntEnum
+import math
 import os
 from pathlib import Path
 from typing import List, NamedTuple, Optional, Tuple
@@ -31,8 +41,8 @@ import numpy as np
 from ccpp_planner.game.grid import ACTION_STEPS, Cell, neighbour, OBSTACLE, UNKNOWN, VISITED
 from ccpp_planner.game.search import path_to_nearest_unvisited
 from ccpp_planner.policies.base import Policy
-from ccpp_planner.runtime.coverage_map import CoverageMap, Pose2D
-from ccpp_planner.runtime.motion import MotionLimits, MoveController
+from ccpp_planner.runtime.coverage_map import CoverageMap, crop_grid, Pose2D
+from ccpp_planner.runtime.motion import MotionLimits, MoveController, wrap_angle
 
 STATE_FILE_VERSION = 2  # 2: rows follow ccpp_planner.game.grid's axes (row 0 at the +y edge)
 
@@ -55,6 +65,14 @@ class RunLimits:
     perception_timeout: float = 1.0
     look_timeout: float = 2.0
     move_timeout: float = 20.0
+    stall_timeout: float = 1.5
+    stall_distance: float = 0.03
+    'Odometry must move this far (m) or turn stall_angle within stall_timeout while commanded.'
+    stall_angle: float = 0.1
+    blocked_clear_views: int = 10
+    'Free views in a row that clear a cell blocked by a stall or a timeout.'
+    grid_crop_radius: float = 6.0
+    'Perception grid cells farther than this (m) from the robot are not fused.'
 
 
 @dataclass
@@ -121,6 +139,7 @@ class CoverageRun:
         self._policy_started = False
         self._look_started: Optional[float] = None
         self._move_started = 0.0
+        self._progress: Optional[Tuple[float, Pose2D]] = None  # (since, pose) while commanded
 
     # Inputs --------------------------------------------------------------------------------
     def odometry(self, pose: Pose2D, now: float) -> None:
@@ -134,6 +153,7 @@ class CoverageRun:
     def perception(self, grid: np.ndarray, resolution: float, origin: Tuple[float, float],
                    pose: Pose2D, now: float) -> None:
         """Fuse a robot-centred occupancy grid seen from `pose`, received at `now`."""
+        grid, origin = crop_grid(grid, resolution, origin, self.limits.grid_crop_radius)
         self.map.fuse_grid(grid, resolution, origin, pose)
         self.last_perception = now
 
@@ -191,6 +211,26 @@ class CoverageRun:
 
     def control(self, now: float) -> Decision:
         """Decide what the robot does at time `now` (seconds, the clock of the inputs)."""
+        decision = self._decide(now)
+        if decision.velocity is None or decision.velocity == STOP:
+            self._progress = None
+        return decision
+
+    def _stalled(self, now: float) -> bool:
+        """Track odometry progress while a motion is commanded; return whether it stalled."""
+        assert self.pose is not None
+        if self._progress is None:
+            self._progress = (now, self.pose)
+            return False
+        since, then = self._progress
+        moved = math.hypot(self.pose.x - then.x, self.pose.y - then.y)
+        turned = abs(wrap_angle(self.pose.yaw - then.yaw))
+        if moved >= self.limits.stall_distance or turned >= self.limits.stall_angle:
+            self._progress = (now, self.pose)
+            return False
+        return now - since > self.limits.stall_timeout
+
+    def _decide(self, now: float) -> Decision:
         events: List[Event] = []
         if self.state == RunState.STOPPED:
             reason = self.stale_reason(now)
@@ -236,6 +276,12 @@ class CoverageRun:
             self._arrive(self.target)
             self.target = None
             return Decision(STOP, events, False)
+        if self._stalled(now):
+            events.append(Event('warning', f'no progress towards {self.target} for '
+                                           f'{self.limits.stall_timeout} s: stalled, the cell '
+                                           'is taken as blocked'))
+            self._give_up_target()
+            return Decision(STOP, events, False)
         return Decision(Velocity(float(linear), float(angular)), events, False)
 
     def is_blocked(self, cell: Cell) -> bool:
@@ -246,7 +292,7 @@ class CoverageRun:
 
     def _give_up_target(self) -> None:
         assert self.target is not None
-        self.map.states[self.target] = OBSTACLE
+        self.map.mark_blocked(self.target, self.limits.blocked_clear_views)
         self.target = None
 
     def _place_robot(self, cell: Cell) -> None:
@@ -295,12 +341,14 @@ class CoverageRun:
     def status(self) -> dict:
         """Return the CoverageStatus fields: state, reason, counters, cell counts and ratio."""
         counts = self.map.counts(self.robot)
-        reachable = counts['reachable_known_cells']
-        return dict(state=int(self.state), reason=self.reason,
+        to_cover = counts['reachable_known_cells'] + counts['frontier_cells']
+        covered = int((self.map.states == VISITED).sum() if self.robot is None else (
+            (self.map.reachable(self.robot) & (self.map.states == VISITED)).sum()))
+        complete = self.robot is not None and self.map.is_complete(self.robot)
+        return dict(state=int(self.state), reason=self.reason, complete=complete,
                     moves_made=self.counters.moves_made, revisits=self.counters.revisits,
                     budget_left=self.counters.budget_left,
-                    coverage_ratio=counts['covered_cells'] / reachable if reachable else 0.0,
-                    **counts)
+                    coverage_ratio=covered / to_cover if to_cover else 0.0, **counts)
 
     # Persistence ---------------------------------------------------------------------------
     def save(self, path: Path) -> None:
