@@ -170,3 +170,28 @@ def test_the_planner_never_imports_learning():
     result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                             timeout=60)
     assert result.stdout.strip() == '[]', result.stderr
+
+
+def test_no_module_of_the_suite_imports_itself_back_through_others():
+    modules = {}
+    for package in PACKAGES:
+        root = ROOT / 'ros2_ws' / 'src' / package
+        for source in (root / package).rglob('*.py'):
+            name = '.'.join(source.relative_to(root).with_suffix('').parts).removesuffix(
+                '.__init__')
+            imported = set()
+            for node in ast.walk(ast.parse(source.read_text())):
+                if isinstance(node, ast.ImportFrom) and node.level == 0 and (
+                        node.module.startswith('ccpp_')):
+                    imported.add(node.module)
+                elif isinstance(node, ast.Import):
+                    imported |= {a.name for a in node.names if a.name.startswith('ccpp_')}
+            modules[name] = imported
+    for start in modules:
+        stack, seen = [start], set()
+        while stack:
+            for imported in modules.get(stack.pop(), ()):
+                assert imported != start, f'import cycle through {start}'
+                if imported not in seen:
+                    seen.add(imported)
+                    stack.append(imported)

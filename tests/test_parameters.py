@@ -70,6 +70,25 @@ def test_planner_parameters_set_at_run_time_take_effect_and_read_only_ones_are_r
     assert node.poses.span == node.params.pose_history
 
 
+def test_every_perception_and_sim_parameter_set_at_run_time_takes_effect_or_is_refused(ros):
+    from ccpp_sim.parameters import SimParameters
+    from ccpp_sim.sim_node import SimNode
+    perception = ros.add(PerceptionNode(context=ros.context))
+    sim = ros.add(SimNode(context=ros.context))
+    for node, types, values in (
+            (perception, (PerceptionParameters, PipelineConfig),
+             lambda: (perception.params, perception.pipeline.config)),
+            (sim, (SimParameters,), lambda: (sim.params,))):
+        for spec in (spec for t in types for spec in parameter_fields(t)):
+            value = live_value(spec)
+            result = node.set_parameters([Parameter(spec.name, value=value)])[0]
+            in_force = [getattr(v, spec.name) for v in values() if hasattr(v, spec.name)]
+            if spec.metadata.get('read_only'):
+                assert not result.successful and in_force == [spec.default], spec.name
+            else:
+                assert result.successful and in_force == [value], (spec.name, result.reason)
+
+
 def test_perception_settings_set_at_run_time_rebuild_the_pipeline(ros):
     node = ros.add(PerceptionNode(context=ros.context))
     assert node.set_parameters([Parameter('voxel_size', value=0.08)])[0].successful

@@ -8,12 +8,10 @@ PointCloud2; the bag tools keep rosbags. A test checks it against rosbags on ran
 """
 
 from dataclasses import dataclass
-import struct
 from typing import List
 
+from ccpp_common.cdr import CdrError, CdrReader
 from ccpp_perception.cloud_fields import CloudRejected
-
-CDR_LITTLE_ENDIAN = b'\x00\x01'
 
 
 @dataclass
@@ -43,51 +41,16 @@ class PointCloudView:
     is_dense: bool
 
 
-class _Reader:
-    """CDR primitives over a buffer; positions are relative to the end of the 4-byte header."""
-
-    def __init__(self, raw: bytes) -> None:
-        self.raw = memoryview(raw)
-        self.position = 4
-
-    def _align(self, size: int) -> None:
-        self.position += -(self.position - 4) % size
-
-    def _take(self, size: int) -> int:
-        start = self.position
-        if start + size > len(self.raw):
-            raise CloudRejected(f'truncated PointCloud2 CDR: {len(self.raw)} bytes')
-        self.position += size
-        return start
-
-    def uint32(self) -> int:
-        self._align(4)
-        return struct.unpack_from('<I', self.raw, self._take(4))[0]
-
-    def int32(self) -> int:
-        self._align(4)
-        return struct.unpack_from('<i', self.raw, self._take(4))[0]
-
-    def uint8(self) -> int:
-        return self.raw[self._take(1)]
-
-    def string(self) -> str:
-        length = self.uint32()  # includes the terminating NUL
-        start = self._take(length)
-        return bytes(self.raw[start:start + max(length - 1, 0)]).decode('utf-8', 'replace')
-
-    def octets(self) -> memoryview:
-        length = self.uint32()
-        start = self._take(length)
-        return self.raw[start:start + length]
-
-
 def read_point_cloud(raw: bytes) -> PointCloudView:
     """Return the PointCloud2 in `raw` (serialized CDR); CloudRejected if it does not parse."""
-    if len(raw) < 4 or bytes(raw[:2]) != CDR_LITTLE_ENDIAN:
-        raise CloudRejected('not a little-endian CDR PointCloud2 (encapsulation header '
-                            f'{bytes(raw[:2]).hex() or "missing"})')
-    reader = _Reader(raw)
+    try:
+        return _read_point_cloud(raw)
+    except CdrError as error:
+        raise CloudRejected(str(error)) from error
+
+
+def _read_point_cloud(raw: bytes) -> PointCloudView:
+    reader = CdrReader(raw, 'PointCloud2')
     sec, nanosec = reader.int32(), reader.uint32()
     frame_id = reader.string()
     height, width = reader.uint32(), reader.uint32()

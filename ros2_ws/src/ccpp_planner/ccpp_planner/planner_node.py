@@ -20,6 +20,7 @@ import numpy as np
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from ccpp_common.cdr import CdrError
 from ccpp_common.node_main import run_node
 from ccpp_common.ros_parameters import apply_parameter_changes, declare_parameters
 from ccpp_planner.dqn.policy_file import PolicyFileError
@@ -28,6 +29,7 @@ from ccpp_planner.parameters import PlannerParameters
 from ccpp_planner.policies.registry import make_policy
 from ccpp_planner.runtime.coverage_map import CoverageMap, Pose2D
 from ccpp_planner.runtime.coverage_run import CoverageRun, RunLimits, RunState, STOP, Velocity
+from ccpp_planner.runtime.grid_cdr import GridView, read_occupancy_grid
 from ccpp_planner.runtime.inputs import (grid_problem, InputLimits, odometry_problem, Problem,
                                          Rejections)
 from ccpp_planner.runtime.motion import MotionLimits
@@ -111,9 +113,11 @@ class PlannerNode(Node):
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(Odometry, p.odom_topic, self.on_odometry, 50)
         self.create_subscription(OccupancyGrid, p.grid_topic, self.on_grid,
-                                 QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE))
+                                 QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE),
+                                 raw=True)
         if p.prior_map_topic:
-            self.create_subscription(OccupancyGrid, p.prior_map_topic, self.on_prior_map, LATCHED)
+            self.create_subscription(OccupancyGrid, p.prior_map_topic, self.on_prior_map, LATCHED,
+                                     raw=True)
         self.create_service(StartCoverage, 'start_coverage', self.on_start)
         self.create_service(PauseCoverage, 'pause_coverage', self.on_pause)
         self.create_service(ResetCoverage, 'reset_coverage', self.on_reset)
@@ -159,45 +163,42 @@ class PlannerNode(Node):
         self.poses.add(stamp, planar)
         self.run.odometry(planar, self.now())
 
-    def grid_cells(self, grid: OccupancyGrid, frame: str) -> Optional[np.ndarray]:
-        """Return a valid grid's cells as a (height, width) array, or None (dropped)."""
-        info = grid.info
-        limits = replace(self.input_limits, base_frame=frame)
-        problem = grid_problem(grid.header.frame_id, info.width, info.height, info.resolution,
-                               len(grid.data), xyz(info.origin.position),
-                               xyzw(info.origin.orientation), seconds(grid.header.stamp),
+    def grid_cells(self, raw: bytes, kind: str, limits: InputLimits) -> Optional[GridView]:
+        """Return a valid serialized grid, read in place, or None (dropped and counted)."""
+        try:
+            grid = read_occupancy_grid(raw)
+        except CdrError as error:
+            self.reject(Problem(f'{kind}: undecodable', str(error)))
+            return None
+        problem = grid_problem(grid.frame_id, grid.width, grid.height, grid.resolution,
+                               len(grid.data), grid.origin, grid.orientation, grid.stamp,
                                self.now(), limits)
         if problem:
-            self.reject(problem)
+            self.reject(Problem(f'{kind}: ' + problem.reason.split(': ', 1)[1], problem.detail))
             return None
-        return np.frombuffer(grid.data, dtype=np.int8).reshape(info.height, info.width)
+        return grid
 
-    def on_grid(self, grid: OccupancyGrid) -> None:
-        cells = self.grid_cells(grid, self.params.base_frame)
-        if cells is None:
+    def on_grid(self, raw: bytes) -> None:
+        # Raw bytes: the size is checked before any cell is copied (a huge grid costs nothing).
+        grid = self.grid_cells(raw, 'grid', replace(self.input_limits,
+                                                    base_frame=self.params.base_frame))
+        if grid is None:
             return
-        pose = self.poses.at(seconds(grid.header.stamp))
+        pose = self.poses.at(grid.stamp)
         if pose is None:
             return self.reject(Problem('grid: no odometry at its stamp',
                                        'no valid odometry within 0.2 s of the grid stamp'))
-        origin = grid.info.origin.position
-        self.run.perception(cells, grid.info.resolution, (origin.x, origin.y), pose,
-                            self.now())
+        cells = np.frombuffer(grid.data, dtype=np.int8).reshape(grid.height, grid.width)
+        self.run.perception(cells, grid.resolution, grid.origin[:2], pose, self.now())
 
-    def on_prior_map(self, prior: OccupancyGrid) -> None:
+    def on_prior_map(self, raw: bytes) -> None:
         # A latched map is old by nature: its stamp is not checked.
-        limits = replace(self.input_limits, max_stamp_skew=float('inf'))
-        info = prior.info
-        problem = grid_problem(prior.header.frame_id, info.width, info.height, info.resolution,
-                               len(prior.data), xyz(info.origin.position),
-                               xyzw(info.origin.orientation), 0.0, 0.0,
-                               replace(limits, base_frame=self.params.map_frame))
-        if problem:
-            return self.reject(Problem('prior map: ' + problem.reason.split(': ', 1)[1],
-                                       problem.detail))
-        cells = np.frombuffer(prior.data, dtype=np.int8).reshape(info.height, info.width)
-        self.run.bound_by_prior(cells, info.resolution,
-                                (info.origin.position.x, info.origin.position.y))
+        grid = self.grid_cells(raw, 'prior map', replace(
+            self.input_limits, base_frame=self.params.map_frame, max_stamp_skew=float('inf')))
+        if grid is None:
+            return
+        cells = np.frombuffer(grid.data, dtype=np.int8).reshape(grid.height, grid.width)
+        self.run.bound_by_prior(cells, grid.resolution, grid.origin[:2])
 
     # Services ------------------------------------------------------------------------------
     def on_start(self, request, response):

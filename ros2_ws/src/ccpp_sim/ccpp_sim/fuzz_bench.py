@@ -26,7 +26,7 @@ from ccpp_sim.closed_loop import load_config, start_nodes, stop_nodes
 from ccpp_sim.demo import share
 
 
-def fuzz_messages(stamp, day_off) -> Dict[str, List]:
+def fuzz_messages(stamp, day_off, huge: bool = True) -> Dict[str, List]:
     """Return the invalid grids and odometry messages of the fuzz set."""
     from nav_msgs.msg import OccupancyGrid, Odometry
 
@@ -52,8 +52,8 @@ def fuzz_messages(stamp, day_off) -> Dict[str, List]:
     nan, inf = float('nan'), float('inf')
     return {
         'grids': [grid(cells=80 * 80 - 1), grid(resolution=0.0), grid(resolution=-0.1),
-                  grid(resolution=nan), grid(width=0), grid(frame='map'), grid(when=day_off),
-                  grid(width=5000, height=5000)],
+                  grid(resolution=nan), grid(width=0), grid(frame='map'), grid(when=day_off)]
+        + ([grid(width=5000, height=5000)] if huge else []),
         'odometry': [odometry(x=nan), odometry(y=inf), odometry(q=(0.0, 0.0, 0.0, 0.0)),
                      odometry(q=(0.0, 0.0, 0.0, 3.0)), odometry(q=(nan, 0.0, 0.0, 1.0)),
                      odometry(frame='map'), odometry(when=day_off)],
@@ -63,7 +63,9 @@ def fuzz_messages(stamp, day_off) -> Dict[str, List]:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog='ccpp-fuzz-bench', description=__doc__.split('\n')[0])
     parser.add_argument('--seconds', type=float, default=30.0)
-    parser.add_argument('--rate', type=float, default=5.0, help='fuzz sets a second')
+    parser.add_argument('--rate', type=float, default=5.0,
+                        help='fuzz sets a second (0: none, the baseline)')
+    parser.add_argument('--no-huge', action='store_true', help='leave out the 5000 x 5000 grid')
     parser.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', 44)))
     parser.add_argument('--out', type=Path)
     args = parser.parse_args(argv)
@@ -101,11 +103,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         began, next_burst, sent = time.monotonic(), 0.0, 0
         arrivals.clear()
         while time.monotonic() - began < args.seconds:
-            if time.monotonic() >= next_burst:
+            if args.rate > 0 and time.monotonic() >= next_burst:
                 now = node.get_clock().now()
                 day_off = now.to_msg()
                 day_off.sec -= 86400
-                fuzz = fuzz_messages(now.to_msg(), day_off)
+                fuzz = fuzz_messages(now.to_msg(), day_off, huge=not args.no_huge)
                 for message in fuzz['grids']:
                     grids.publish(message)
                 for message in fuzz['odometry']:
@@ -122,7 +124,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         rclpy.shutdown(context=context)
     gaps = np.diff(np.array(arrivals)) * 1000.0
     control_period_ms = 1000.0 / float(config['planner_node'].get('control_rate', 20.0))
-    result = {'seconds': args.seconds, 'fuzz_messages_sent': sent,
+    result = {'seconds': args.seconds, 'rate': args.rate, 'huge_grid': not args.no_huge,
+              'fuzz_messages_sent': sent,
               'cmd_vel_messages': len(arrivals), 'control_period_ms': control_period_ms,
               'worst_gap_ms': float(gaps.max()) if len(gaps) else None,
               'p99_gap_ms': float(np.percentile(gaps, 99)) if len(gaps) else None,
