@@ -156,20 +156,22 @@ def test_no_robot_package_needs_a_training_plotting_or_tool_library(package):
     assert 'ccpp_learning' not in runtime_imports(package), 'the robot never imports learning'
 
 
-def test_the_simulator_node_starts_without_torch():
-    code = ('import sys, ccpp_sim.sim_node, ccpp_perception.perception_node; '
-            'print("torch" in sys.modules)')
+def modules_loaded_by(imports: str) -> set:
+    """Return the modules a fresh interpreter holds after `import <imports>`."""
+    code = f'import sys, {imports}; print(" ".join(sorted(sys.modules)))'
     result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                             timeout=60)
-    assert result.stdout.strip() == 'False', result.stderr
+    assert result.returncode == 0, result.stderr
+    return set(result.stdout.split())
+
+
+def test_the_simulator_and_perception_nodes_start_without_torch():
+    assert 'torch' not in modules_loaded_by('ccpp_sim.sim_node, ccpp_perception.perception_node')
 
 
 def test_the_planner_never_imports_learning():
-    code = ('import sys, ccpp_planner.planner_node; '
-            'print(sorted(m for m in sys.modules if m.startswith("ccpp_learning")))')
-    result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
-                            timeout=60)
-    assert result.stdout.strip() == '[]', result.stderr
+    loaded = modules_loaded_by('ccpp_planner.planner_node')
+    assert not {m for m in loaded if m.startswith('ccpp_learning')}
 
 
 def test_no_module_of_the_suite_imports_itself_back_through_others():

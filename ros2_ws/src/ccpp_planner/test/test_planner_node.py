@@ -203,6 +203,23 @@ def test_a_missing_or_corrupt_model_file_stops_start_up_naming_the_file(ros, tmp
         planner(ros, model_path=str(corrupt))
 
 
+def send_until_each_is_dropped(ros, world, node, publisher, make_messages):
+    """Publish (reason, message) pairs one a step until the planner dropped each for its reason."""
+    expected = {reason for reason, _ in make_messages()}
+    sent = [0]
+
+    def send_one():  # one at a time: the planner's queue keeps the last five
+        world.publish()
+        messages = make_messages()
+        publisher.publish(messages[sent[0] % len(messages)][1])
+        sent[0] += 1
+
+    assert run(ros, world, node, until=lambda: (
+        send_one() or expected <= set(node.rejections.counts)), limit=10.0), (
+        node.rejections.counts)
+    run(ros, world, node, seconds=1.0)
+
+
 def bad_grids(world, stamp):
     """Return (reason, grid) pairs, each grid invalid in one way."""
     def grid(**changes):
@@ -239,19 +256,8 @@ def test_invalid_grids_are_dropped_counted_and_never_count_as_fresh_perception(r
     ros.node('diagnostics_listener').create_subscription(
         DiagnosticArray, '/diagnostics', diagnostics.append, 10)
     bad = world.node.create_publisher(OccupancyGrid, 'perception/occupancy_grid', 10)
-    expected = {reason for reason, _ in bad_grids(world, world.node.get_clock().now().to_msg())}
-    sent = [0]
-
-    def send_bad():  # one at a time: the planner's queue keeps the last five
-        world.publish()
-        grids = bad_grids(world, world.node.get_clock().now().to_msg())
-        bad.publish(grids[sent[0] % len(grids)][1])
-        sent[0] += 1
-
-    assert run(ros, world, node, until=lambda: (
-        send_bad() or expected <= set(node.rejections.counts)), limit=10.0), (
-        node.rejections.counts)
-    run(ros, world, node, seconds=1.0)
+    send_until_each_is_dropped(ros, world, node, bad, lambda: bad_grids(
+        world, world.node.get_clock().now().to_msg()))
     assert node.run.state == RunState.STOPPED and 'perception stale (none)' in node.run.reason
     assert all(command == (0.0, 0.0) for command in world.commands), 'it moved on garbage'
     assert ros.spin_until(lambda: any(
@@ -290,19 +296,7 @@ def test_invalid_odometry_is_dropped_counted_and_never_moves_the_robot(ros):
     world.publishing_odometry = False
     node = planner(ros, autostart=True)
     bad = world.node.create_publisher(Odometry, '/odom', 50)
-    expected = {reason for reason, _ in bad_odometry(world)}
-    sent = [0]
-
-    def send_bad():
-        world.publish()
-        messages = bad_odometry(world)
-        bad.publish(messages[sent[0] % len(messages)][1])
-        sent[0] += 1
-
-    assert run(ros, world, node, until=lambda: (
-        send_bad() or expected <= set(node.rejections.counts)), limit=10.0), (
-        node.rejections.counts)
-    run(ros, world, node, seconds=1.0)
+    send_until_each_is_dropped(ros, world, node, bad, lambda: bad_odometry(world))
     assert node.run.state == RunState.STOPPED and 'odometry stale (none)' in node.run.reason
     assert node.run.robot is None, 'no cell was taken from invalid odometry'
     assert all(command == (0.0, 0.0) for command in world.commands)
