@@ -64,7 +64,7 @@ class PerceptionNode(Node):
         try:
             cloud = read_point_cloud(raw)
             points = xyz_view(cloud.fields, cloud.point_step, cloud.width, cloud.height,
-                              cloud.is_bigendian, cloud.data)
+                              cloud.is_bigendian, cloud.data, cloud.row_step)
         except CloudRejected as reason:
             self.reject(str(reason))
             return

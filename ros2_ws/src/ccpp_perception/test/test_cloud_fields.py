@@ -41,3 +41,19 @@ def test_unusable_clouds_are_rejected_with_the_reason(fields, step, width, big_e
                                                       reason):
     with pytest.raises(CloudRejected, match=reason):
         xyz_view(fields, step, width, 1, big_endian, data)
+
+
+def test_padding_at_the_end_of_each_row_is_never_read_as_points():
+    points = np.arange(2 * 3 * 4, dtype=np.float32).reshape(2, 3, 4)  # 2 rows of 3 ZED points
+    padding = np.full((2, 5), 1e6, dtype=np.float32)  # 20 garbage bytes after each row
+    rows = np.concatenate([points.reshape(2, 12), padding], axis=1)
+    xyz = xyz_view(ZED_FIELDS, 16, 3, 2, False, rows.tobytes(), row_step=48 + 20)
+    assert xyz.shape == (2, 3, 3) and (xyz == points[:, :, :3]).all()
+    # The last row needs no padding after it.
+    xyz = xyz_view(ZED_FIELDS, 16, 3, 2, False, rows.tobytes()[:-20], row_step=68)
+    assert (xyz == points[:, :, :3]).all()
+
+
+def test_a_row_step_shorter_than_a_row_is_rejected():
+    with pytest.raises(CloudRejected, match='row_step 32 is less than width x point_step = 48'):
+        xyz_view(ZED_FIELDS, 16, 3, 2, False, bytes(96), row_step=32)

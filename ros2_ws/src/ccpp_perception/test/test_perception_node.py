@@ -177,3 +177,32 @@ def test_malformed_clouds_never_crash_the_node_nor_publish_a_grid(
             assert (grid_array(grids[0]) == expected).all(), "the grid is not the pipeline's"
     finally:
         ros.close()
+
+
+def test_a_cloud_with_padded_rows_gives_the_grid_of_the_same_cloud_without_padding(ros):
+    node, listener, grids = start(ros, [Parameter('camera_pitch', value=0.0),
+                                        Parameter('camera_x', value=0.0)])
+    publisher = listener.create_publisher(PointCloud2, ZED_TOPIC, qos_profile_sensor_data)
+    plain = small_cloud()
+    padded = small_cloud()
+    row = plain.width * plain.point_step
+    rows = np.frombuffer(bytes(plain.data), dtype=np.uint8).reshape(plain.height, row)
+    # Four points' worth of bytes after each row that, read as points, are a wall 2 m ahead,
+    # 0.16-0.25 m above the ground, dense enough that no outlier filter takes it away.
+    fake = np.zeros((plain.height, 4, 4), dtype=np.float32)
+    fake[..., 0] = 2.0
+    fake[..., 1] = np.linspace(-1.0, 1.0, plain.height)[:, None]
+    fake[..., 2] = -0.2 + 0.03 * np.arange(4)[None, :]
+    garbage = fake.view(np.uint8).reshape(plain.height, 64)
+    padded.row_step = row + 64
+    padded.data = np.concatenate([rows, garbage], axis=1).tobytes()
+    padded.header.stamp.sec = 6  # its grid is told apart by the stamp
+    for cloud in (plain, padded):
+        sec = cloud.header.stamp.sec
+        assert ros.spin_until(lambda: publisher.publish(cloud) or any(
+            g.header.stamp.sec == sec for g in grids), 10.0)
+    assert node.clouds_rejected == 0
+    assert grids[-1].header.stamp.sec == 6 and grids[0].header.stamp.sec == 5
+    assert (grid_array(grids[-1]) == grid_array(grids[0])).all()
+    assert (grid_array(grids[0]) == GROUND).sum() > 100
+    assert not (grid_array(grids[-1]) == OBSTACLE).any(), 'the padding was read as points'

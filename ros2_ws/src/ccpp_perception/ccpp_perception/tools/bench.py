@@ -58,7 +58,7 @@ def time_frames(name: str, frames: Sequence[np.ndarray], config: PipelineConfig,
             began = time.perf_counter()
             cloud = read_point_cloud(raw)
             points = xyz_view(cloud.fields, cloud.point_step, cloud.width, cloud.height,
-                              cloud.is_bigendian, cloud.data)
+                              cloud.is_bigendian, cloud.data, cloud.row_step)
             decoded = time.perf_counter()
             result = pipeline.process(points)
             produced = time.perf_counter()
