@@ -46,7 +46,7 @@ def read_point_cloud(raw: bytes) -> PointCloudView:
     try:
         return _read_point_cloud(raw)
     except CdrError as error:
-        raise CloudRejected(str(error)) from error
+        raise CloudRejected(str(error), 'undecodable') from error
 
 
 def _read_point_cloud(raw: bytes) -> PointCloudView:
@@ -56,7 +56,8 @@ def _read_point_cloud(raw: bytes) -> PointCloudView:
     height, width = reader.uint32(), reader.uint32()
     count = reader.uint32()
     if count > len(raw) // 9:  # each field takes at least 9 bytes: a bound for garbage counts
-        raise CloudRejected(f'PointCloud2 CDR claims {count} fields in {len(raw)} bytes')
+        raise CloudRejected(f'PointCloud2 CDR claims {count} fields in {len(raw)} bytes',
+                            'undecodable')
     fields = []
     for _ in range(count):
         name = reader.string()

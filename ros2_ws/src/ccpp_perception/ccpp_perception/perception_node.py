@@ -9,9 +9,10 @@ throttled warning that says why; the node keeps running.
 """
 
 from dataclasses import replace
-from typing import Set
+from typing import Dict, Optional, Set
 
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import OccupancyGrid
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
@@ -23,7 +24,8 @@ from ccpp_perception.cloud_cdr import read_point_cloud
 from ccpp_perception.cloud_fields import CloudRejected, xyz_view
 from ccpp_perception.messages import occupancy_grid, xyz_cloud
 from ccpp_perception.parameters import PerceptionParameters
-from ccpp_perception.pipeline import CameraMount, ObstacleGridPipeline, PipelineConfig
+from ccpp_perception.pipeline import (CameraMount, GridResult, ObstacleGridPipeline,
+                                      PipelineConfig)
 
 
 def pipeline_config(params: PerceptionParameters, pipeline: PipelineConfig) -> PipelineConfig:
@@ -49,6 +51,14 @@ class PerceptionNode(Node):
                                 self.apply_pipeline_parameters)
         self.clouds_received = 0
         self.clouds_rejected = 0
+        self.grids_published = 0
+        self.rejections: Dict[str, int] = {}
+        self.rejected_since_log: Dict[str, int] = {}
+        self.last_rejection_log = -1e9
+        self.last_result: Optional[GridResult] = None
+        self.fallbacks = 0
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(1.0, self.publish_diagnostics)
         grid_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                               durability=DurabilityPolicy.VOLATILE)
         self.grid_publisher = self.create_publisher(OccupancyGrid, self.params.grid_topic,
@@ -66,17 +76,21 @@ class PerceptionNode(Node):
             points = xyz_view(cloud.fields, cloud.point_step, cloud.width, cloud.height,
                               cloud.is_bigendian, cloud.data, cloud.row_step)
         except CloudRejected as reason:
-            self.reject(str(reason))
+            self.reject(reason.kind, str(reason))
             return
         except Exception as error:  # a CDR buffer that does not decode
-            self.reject(f'undecodable PointCloud2 ({type(error).__name__}: {error})')
+            self.reject('undecodable', f'undecodable PointCloud2 ({type(error).__name__}: '
+                                       f'{error})')
             return
         if points.shape[0] == 1 and cloud.height == 1:
             points = points[0]  # unorganized: (N, 3), no pixel stride
         result = self.pipeline.process(points)
+        self.last_result = result
+        self.fallbacks += result.ground_source != 'ransac'
         ros_stamp = Time(sec=cloud.stamp_sec, nanosec=cloud.stamp_nanosec)
         self.grid_publisher.publish(occupancy_grid(result.grid, self.pipeline.config, ros_stamp,
                                                    self.params.base_frame))
+        self.grids_published += 1
         if self.points_publisher is not None:
             self.points_publisher.publish(xyz_cloud(result.obstacle_points, ros_stamp,
                                                     self.params.base_frame))
@@ -92,10 +106,41 @@ class PerceptionNode(Node):
         self.pipeline = ObstacleGridPipeline(config)
         self.get_logger().info(f'parameters changed: {", ".join(sorted(changed))}')
 
-    def reject(self, reason: str) -> None:
+    def reject(self, kind: str, detail: str) -> None:
+        """Count a dropped cloud under `kind`; log at most every 5 s, with every count since."""
         self.clouds_rejected += 1
-        self.last_rejection = reason
-        self.get_logger().warning(f'dropped a cloud: {reason}', throttle_duration_sec=5.0)
+        self.last_rejection = detail
+        self.rejections[kind] = self.rejections.get(kind, 0) + 1
+        self.rejected_since_log[kind] = self.rejected_since_log.get(kind, 0) + 1
+        now = self.get_clock().now().nanoseconds * 1e-9
+        if now - self.last_rejection_log >= 5.0:
+            counts = ', '.join(f'{count} {name}' for name, count in
+                               sorted(self.rejected_since_log.items()))
+            self.get_logger().warning(f'dropped clouds since the last line: {counts}; the last '
+                                      f'one: {detail}')
+            self.rejected_since_log = {}
+            self.last_rejection_log = now
+
+    def publish_diagnostics(self) -> None:
+        """Publish the clouds in and out, drops per reason, the last frame's stage times."""
+        processed = self.clouds_received - self.clouds_rejected
+        entry = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if self.clouds_rejected else DiagnosticStatus.OK,
+            name='ccpp_perception: clouds', hardware_id='ccpp',
+            message=f'{self.clouds_rejected} of {self.clouds_received} clouds dropped')
+        values = [('clouds_received', self.clouds_received),
+                  ('grids_published', self.grids_published),
+                  ('ground_fallback_rate', f'{self.fallbacks / processed:.3f}' if processed
+                   else 'n/a')]
+        values += [(f'dropped: {kind}', count) for kind, count in sorted(self.rejections.items())]
+        if self.last_result is not None:
+            values.append(('last_ground_source', self.last_result.ground_source))
+            values += [(f'last_frame_ms: {stage}', f'{1000 * seconds:.2f}')
+                       for stage, seconds in self.last_result.stage_seconds.items()]
+        entry.values = [KeyValue(key=key, value=str(value)) for key, value in values]
+        array = DiagnosticArray(status=[entry])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_publisher.publish(array)
 
 
 def main(args=None) -> None:

@@ -3,6 +3,7 @@
 from pathlib import Path
 
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
 from hypothesis import given, HealthCheck, settings, strategies as st
 from nav_msgs.msg import OccupancyGrid
 import numpy as np
@@ -206,3 +207,29 @@ def test_a_cloud_with_padded_rows_gives_the_grid_of_the_same_cloud_without_paddi
     assert (grid_array(grids[-1]) == grid_array(grids[0])).all()
     assert (grid_array(grids[0]) == GROUND).sum() > 100
     assert not (grid_array(grids[-1]) == OBSTACLE).any(), 'the padding was read as points'
+
+
+def test_a_burst_of_bad_clouds_is_counted_per_reason_in_diagnostics(ros):
+    node, listener, grids = start(ros)
+    diagnostics = []
+    listener.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
+    publisher = listener.create_publisher(PointCloud2, ZED_TOPIC, qos_profile_sensor_data)
+    empty = small_cloud()
+    empty.width = empty.height = 0
+    short = small_cloud()
+    short.data = bytes(short.data)[:100]
+    good = small_cloud()
+    assert ros.spin_until(lambda: publisher.publish(good) or bool(grids), 10.0)  # matched
+    for count, cloud in enumerate([empty, short] * 3, start=1):  # six in a second or so
+        publisher.publish(cloud)
+        assert ros.spin_until(lambda: node.clouds_rejected >= count, 5.0)
+    assert node.rejections == {'empty': 3, 'data too short': 3}
+    assert not node.rejected_since_log or sum(node.rejected_since_log.values()) == 5, (
+        'one log line for the burst; the next says how many came since')
+
+    def counted():
+        values = {v.key: v.value for a in diagnostics for s in a.status for v in s.values}
+        return values.get('dropped: empty') == '3' and values.get(
+            'dropped: data too short') == '3' and values.get('grids_published') == str(
+                node.grids_published)
+    assert ros.spin_until(counted, 5.0), diagnostics[-1:] or 'no diagnostics'
