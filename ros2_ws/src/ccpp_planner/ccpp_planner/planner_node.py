@@ -172,9 +172,9 @@ class PlannerNode(Node):
             return None
         problem = grid_problem(grid.frame_id, grid.width, grid.height, grid.resolution,
                                len(grid.data), grid.origin, grid.orientation, grid.stamp,
-                               self.now(), limits)
+                               self.now(), limits, kind)
         if problem:
-            self.reject(Problem(f'{kind}: ' + problem.reason.split(': ', 1)[1], problem.detail))
+            self.reject(problem)
             return None
         return grid
 

@@ -259,3 +259,18 @@ def test_a_huge_perception_grid_is_cropped_to_the_robot_neighbourhood():
     assert np.shares_memory(cropped, grid)
     empty, _ = crop_grid(grid, 0.1, (100.0, 100.0), 6.0)
     assert empty.size == 0
+
+
+def test_a_partial_view_does_not_forgive_a_blocked_cell_the_free_views_it_still_needs():
+    cmap = CoverageMap(3, 3, 1.0, 0.0, 0.0, clear_after=3)
+    cmap.states[:] = FREE
+    cmap.mark_blocked((1, 2), free_views_to_clear=10)
+    sliver = np.full((30, 30), -1, dtype=np.int8)
+    sliver[14:16, 20] = 0  # a 0.1 m strip of the blocked cell, seen free: too little to count
+    cmap.fuse_grid(sliver, 0.1, SEEN_ORIGIN, Pose2D(1.5, 1.5, 0.0))
+    grid = np.zeros((30, 30), dtype=np.int8)
+    for view in range(9):
+        cmap.fuse_grid(grid, 0.1, SEEN_ORIGIN, Pose2D(1.5, 1.5, 0.0))
+        assert cmap.states[1, 2] == OBSTACLE, view
+    cmap.fuse_grid(grid, 0.1, SEEN_ORIGIN, Pose2D(1.5, 1.5, 0.0))
+    assert cmap.states[1, 2] == FREE

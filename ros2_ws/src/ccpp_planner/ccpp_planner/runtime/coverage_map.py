@@ -112,6 +112,7 @@ class CoverageMap:
         obstacles = self.states == OBSTACLE
         self.states[:] = UNKNOWN
         self.free_streak[:] = 0
+        self.hit_streak[:] = 0
         if keep_obstacles:
             self.states[obstacles] = OBSTACLE
         self.states[self.outside] = OBSTACLE
@@ -164,7 +165,10 @@ class CoverageMap:
         obstacle = seen & (hits > 0) & (hits >= self.obstacle_fraction * weighed)
         free = seen & (hits == 0) & (far_hits == 0)
         seen_free = free & (observed >= self.free_fraction * area)
-        self.free_streak[obstacle | (free & ~seen_free)] = 0
+        # Evidence against a cell ends its run of free views; a streak below zero (a cell blocked
+        # on the robot's own evidence, mark_blocked) keeps what it still owes.
+        reset = obstacle | (free & ~seen_free)
+        self.free_streak[reset] = np.minimum(self.free_streak[reset], 0)
         self.free_streak[seen_free] += 1
         self.hit_streak[free] = 0
         self.hit_streak[obstacle] += 1
@@ -194,9 +198,9 @@ class CoverageMap:
         labels, _ = ndimage.label(open_cells)
         return labels == labels[robot]
 
-    def frontier(self, robot: Optional[Cell]) -> np.ndarray:
-        """Return the unknown cells next to a reachable known cell: what is still to be seen."""
-        mine = self.reachable(robot)
+    def frontier(self, reachable: np.ndarray) -> np.ndarray:
+        """Return the unknown cells next to a `reachable` cell: what is still to be seen."""
+        mine = reachable
         near = np.zeros_like(mine)
         near[1:] |= mine[:-1]
         near[:-1] |= mine[1:]
@@ -205,17 +209,24 @@ class CoverageMap:
         return near & (self.states == UNKNOWN)
 
     def counts(self, robot: Optional[Cell]) -> dict:
-        """Return the cell counts of CoverageStatus: covered, known free, reachable, frontier."""
+        """Return the cell counts of CoverageStatus and whether the area is covered.
+
+        covered and known free count the whole map; `covered_reachable` only the cells
+        connected to the robot, which the coverage ratio and `complete` speak of.
+        """
         reachable = self.reachable(robot)
+        frontier = self.frontier(reachable)
         return {'covered_cells': int((self.states == VISITED).sum()),
                 'known_free_cells': int(((self.states == FREE) | (self.states == VISITED)).sum()),
                 'reachable_known_cells': int(reachable.sum()),
-                'frontier_cells': int(self.frontier(robot).sum())}
+                'frontier_cells': int(frontier.sum()),
+                'covered_reachable': int((reachable & (self.states == VISITED)).sum()),
+                'complete': bool(reachable.any() and not (reachable & (self.states == FREE)).any()
+                                 and not frontier.any())}
 
     def is_complete(self, robot: Cell) -> bool:
         """Return whether no reachable known free cell is unvisited and no frontier is left."""
-        reachable = self.reachable(robot)
-        return not (reachable & (self.states == FREE)).any() and not self.frontier(robot).any()
+        return self.counts(robot)['complete']
 
     def mark_blocked(self, cell: Cell, free_views_to_clear: int) -> None:
         """Take `cell` as an obstacle on the robot's own evidence (a stall, a timeout).

@@ -342,10 +342,8 @@ class CoverageRun:
         """Return the CoverageStatus fields: state, reason, counters, cell counts and ratio."""
         counts = self.map.counts(self.robot)
         to_cover = counts['reachable_known_cells'] + counts['frontier_cells']
-        covered = int((self.map.states == VISITED).sum() if self.robot is None else (
-            (self.map.reachable(self.robot) & (self.map.states == VISITED)).sum()))
-        complete = self.robot is not None and self.map.is_complete(self.robot)
-        return dict(state=int(self.state), reason=self.reason, complete=complete,
+        covered = counts.pop('covered_reachable')
+        return dict(state=int(self.state), reason=self.reason,
                     moves_made=self.counters.moves_made, revisits=self.counters.revisits,
                     budget_left=self.counters.budget_left,
                     coverage_ratio=covered / to_cover if to_cover else 0.0, **counts)

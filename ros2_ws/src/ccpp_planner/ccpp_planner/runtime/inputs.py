@@ -46,34 +46,40 @@ def stamp_problem(kind: str, stamp: float, now: float, limits: InputLimits) -> O
 
 def grid_problem(frame_id: str, width: int, height: int, resolution: float, data_length: int,
                  origin: Sequence[float], origin_orientation: Sequence[float], stamp: float,
-                 now: float, limits: InputLimits) -> Optional[Problem]:
+                 now: float, limits: InputLimits, kind: str = 'grid') -> Optional[Problem]:
     """Check a perception OccupancyGrid's header and info against its data.
 
     `origin` is (x, y, z), `origin_orientation` the quaternion (x, y, z, w); the grid must be
-    robot-centred in the base frame, unrotated, and no larger than `max_grid_cells`.
+    robot-centred in the base frame, unrotated, and no larger than `max_grid_cells`. `kind`
+    names the input in the reasons ('grid', 'prior map').
     """
     if frame_id != limits.base_frame:
-        return Problem('grid: wrong frame', f"grid in frame '{frame_id}', expected "
-                                            f"'{limits.base_frame}' (robot-centred)")
+        return Problem(f'{kind}: wrong frame',
+                       f"{kind} in frame '{frame_id}', expected "
+                       f"'{limits.base_frame}' (robot-centred)")
     if width <= 0 or height <= 0:
-        return Problem('grid: empty', f'grid of {width} x {height} cells')
+        return Problem(f'{kind}: empty', f'{width} x {height} cells')
     if width * height > limits.max_grid_cells:
-        return Problem('grid: too large', f'grid of {width} x {height} cells, more than '
-                                          f'max_grid_cells = {limits.max_grid_cells}')
+        return Problem(f'{kind}: too large',
+                       f'{width} x {height} cells, more than '
+                       f'max_grid_cells = {limits.max_grid_cells}')
     if data_length != width * height:
-        return Problem('grid: data length', f'{data_length} cells of data for {width} x '
-                                            f'{height} = {width * height}')
+        return Problem(f'{kind}: data length',
+                       f'{data_length} cells of data for {width} x '
+                       f'{height} = {width * height}')
     if not math.isfinite(resolution) or resolution <= 0:
-        return Problem('grid: resolution', f'resolution {resolution}: must be finite and > 0')
+        return Problem(f'{kind}: resolution', f'resolution {resolution}: must be finite and > 0')
     if not _finite(origin) or not _finite(origin_orientation):
-        return Problem('grid: origin', f'origin {tuple(origin)} / {tuple(origin_orientation)} '
-                                       'is not finite')
+        return Problem(f'{kind}: origin',
+                       f'origin {tuple(origin)} / {tuple(origin_orientation)} '
+                       'is not finite')
     x, y, z, w = origin_orientation
     if abs(abs(w) - 1.0) > limits.quaternion_tolerance or max(abs(x), abs(y), abs(z)) > (
             limits.quaternion_tolerance):
-        return Problem('grid: rotated', f'origin orientation {tuple(origin_orientation)}: only '
-                                        'unrotated grids (identity) are read')
-    return stamp_problem('grid', stamp, now, limits)
+        return Problem(f'{kind}: rotated',
+                       f'origin orientation {tuple(origin_orientation)}: only '
+                       'unrotated grids (identity) are read')
+    return stamp_problem(kind, stamp, now, limits)
 
 
 def odometry_problem(frame_id: str, position: Sequence[float], orientation: Sequence[float],
