@@ -1,14 +1,39 @@
 #!/usr/bin/env bash
-# The coverage benchmark: every classical planner and the DQN policies on 1000 held-out thesis
-# maps, plus the real basement map; results in out/bench-*/. Expects scripts/env.sh sourced.
-# Games are split over JOBS processes (default: every core); the two rollout planners take most
-# of the time (dqn-rollout about 2 s a game on one core).
+# The coverage benchmark. Expects scripts/env.sh sourced; results in out/bench-*/.
+#   bash scripts/bench.sh          the thesis table (1000 held-out maps) and the robot-scale tables
+#   bash scripts/bench.sh thesis   the thesis table only
+#   bash scripts/bench.sh robot    the robot-scale tables only, and out/scale.png
+# Games are split over JOBS processes (default: every core). The rollout planners take most of
+# the time (dqn-rollout about 2 s a 10 x 10 game on one core); on the robot-scale maps
+# warnsdorff-rollout runs where the area is at most 48 x 48, and dqn-rollout not at all (hours).
+# Held-out seeds: 7 for the thesis game, 11 for every robot-scale family; training uses others.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 lib=$root/ros2_ws/install/ccpp_learning/lib/ccpp_learning
 share=$root/ros2_ws/install/ccpp_planner/share/ccpp_planner
 jobs=${JOBS:-$(nproc)}
-"$lib/ccpp-bench" --maps thesis:1000:7 --out "$root/out/bench-thesis-1000" --jobs "$jobs" \
-    --policies random,spiral,boustrophedon,spiral-bt,boustrophedon-bt,greedy,warnsdorff-bt,warnsdorff-rollout,dqn,dqn+safety,dqn-rollout,dqn-thesis
-"$lib/ccpp-bench" --scenarios "$share/scenarios/basement.yaml" --cell-size 0.5 --jobs "$jobs" \
-    --policies greedy,spiral-bt,warnsdorff-bt,warnsdorff-rollout,dqn+safety,dqn-rollout --curve-budgets '' --out "$root/out/bench-basement"
+what=${1:-all}
+classical=random,spiral,boustrophedon,spiral-bt,boustrophedon-bt,greedy,warnsdorff-bt
+bench() { "$lib/ccpp-bench" --jobs "$jobs" --curve-budgets '' "$@"; }
+
+if [[ $what == all || $what == thesis ]]; then
+    "$lib/ccpp-bench" --maps thesis:1000:7 --out "$root/out/bench-thesis-1000" --jobs "$jobs" \
+        --policies $classical,warnsdorff-rollout,dqn,dqn+safety,dqn-rollout,dqn-thesis,offline
+fi
+if [[ $what == all || $what == robot ]]; then
+    bench --maps garden:100:11:32 --policies $classical,warnsdorff-rollout,dqn,dqn+safety,offline \
+        --out "$root/out/bench-garden-32"
+    bench --maps field:50:11:48 --policies $classical,warnsdorff-rollout,dqn,dqn+safety,offline \
+        --out "$root/out/bench-field-48"
+    bench --maps rooms:50:11:40 --policies $classical,warnsdorff-rollout,dqn,dqn+safety,offline \
+        --out "$root/out/bench-rooms-40"
+    bench --scenarios "$share/scenarios/basement.yaml" --cell-size 0.5 \
+        --policies $classical,warnsdorff-rollout,dqn,dqn+safety,offline --out "$root/out/bench-basement"
+    bench --maps garden:50:11:64 --policies $classical,dqn,dqn+safety,offline \
+        --out "$root/out/bench-garden-64"
+    folders=()
+    for family in thesis-1000 garden-32 rooms-40 field-48 basement garden-64; do
+        [[ -f $root/out/bench-$family/results.json ]] && folders+=("$root/out/bench-$family")
+    done
+    python -m ccpp_learning.scale_plot "$root/out/scale.png" "${folders[@]}"
+fi

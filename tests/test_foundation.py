@@ -102,7 +102,7 @@ ROSDEP_KEYS = {
     'tqdm': 'python3-tqdm', 'torch': 'python3-torch', 'gymnasium': 'python3-gymnasium-pip',
     'open3d': 'python3-open3d', 'cv2': 'python3-opencv', 'rosbags': 'python3-rosbags-pip',
     'mcap': 'python3-mcap-pip', 'tensorboard': 'python3-tensorboard-pip',
-    'numba': 'python3-numba',
+    'numba': 'python3-numba', 'elkai': 'python3-elkai-pip',
 }
 
 
@@ -110,7 +110,7 @@ PACKAGES = ['ccpp_common', 'ccpp_planner', 'ccpp_learning', 'ccpp_perception', '
 # What runs on the robot; training, benchmarking, plotting and tool libraries stay out of it.
 ROBOT_PACKAGES = ['ccpp_common', 'ccpp_planner', 'ccpp_perception']
 TOOL_ONLY_KEYS = {'python3-matplotlib', 'python3-tqdm', 'python3-gymnasium-pip',
-                  'python3-tensorboard-pip', 'python3-open3d'}
+                  'python3-tensorboard-pip', 'python3-open3d', 'python3-elkai-pip'}
 
 
 def runtime_imports(package: str) -> set:

@@ -19,6 +19,7 @@
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-gymnasium-pip</exec_depend>
   <exec_depend>python3-tensorboard-pip</exec_depend>
+  <exec_depend>python3-elkai-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

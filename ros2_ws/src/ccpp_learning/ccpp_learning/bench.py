@@ -20,11 +20,30 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 from tqdm import tqdm
 
-from ccpp_learning.evaluation import summarise
+from ccpp_learning.evaluation import ratio_to, sign_test, summarise
 from ccpp_planner.game.coverage_game import RewardConfig
 from ccpp_planner.game.maps import Episode, load_scenarios, parse_map_spec
 from ccpp_planner.policies.play import EpisodeResult, play_episode
 from ccpp_planner.policies.registry import CLASSICAL_POLICIES, make_policy
+
+# The near-optimal walk on the true map (ccpp_learning.offline): every planner is measured
+# against it.
+REFERENCE = 'offline'
+
+
+def make_bench_policy(name: str, seed: int, options: Dict):
+    """Build policy `name`: a registered planner, or the benchmark's `offline` reference."""
+    if name == REFERENCE:
+        from ccpp_learning.offline import OfflineTour
+        return OfflineTour(seed=seed, seconds=float(options.get('offline_seconds', 5.0)))
+    return make_policy(name, seed=seed, **{k: v for k, v in options.items()
+                                           if k == 'model' and name.startswith('dqn')})
+
+
+def for_episode(policy, episode: Episode):
+    """Return `policy` ready for `episode`: a privileged reference is handed the true map."""
+    return policy.for_episode(episode) if getattr(policy, 'privileged', False) else policy
+
 
 COLUMNS = [
     ('coverage %', lambda s: f'{100 * s["coverage_mean"]:.1f} ± {100 * s["coverage_std"]:.1f}'),
@@ -32,6 +51,8 @@ COLUMNS = [
     ('fully covered', lambda s: f'{100 * s["full_coverage_fraction"]:.1f} %'),
     ('moves / (reachable − 1) at full', lambda s: (
         '–' if math.isnan(s['moves_per_cell_at_full']) else f'{s["moves_per_cell_at_full"]:.3f}')),
+    ('moves ÷ offline', lambda s: (
+        '–' if math.isnan(s.get('offline_ratio', math.nan)) else f'{s["offline_ratio"]:.4f}')),
     ('bump rate', lambda s: f'{s["bump_rate"]:.3f}'),
     ('policy step µs', lambda s: f'{s["step_time_us"]:.0f}'),
 ]
@@ -105,6 +126,32 @@ def plot_coverage_vs_budget(path: Path, budgets: Sequence[int],
     plt.close(figure)
 
 
+def compare_to_best_classical(names: Sequence[str], summary: Dict[str, Dict[str, float]],
+                              results: Dict[str, List[EpisodeResult]]) -> List[Dict]:
+    """Sign-test each learned policy against the best classical planner of this run.
+
+    The best classical planner covers most on average, and on a tie needs fewest moves per cell.
+    """
+    classical = [n for n in names if n in CLASSICAL_POLICIES]
+    if not classical:
+        return []
+
+    def rank(name: str):
+        moves = summary[name]['moves_per_cell_at_full']
+        return (-summary[name]['coverage_mean'], math.inf if math.isnan(moves) else moves)
+    best = min(classical, key=rank)
+    return [dict(policy=name, against=best, **sign_test(results[name], results[best]))
+            for name in names if name.startswith('dqn')]
+
+
+def comparison_line(comparison: Dict) -> str:
+    """Render one sign test as a sentence."""
+    c = comparison
+    return (f'{c["policy"]} against {c["against"]}, game by game: better in {c["better"]}, '
+            f'worse in {c["worse"]}, level in {c["ties"]} (two-sided sign test p = '
+            f'{c["p_value"]:.3g})')
+
+
 def parse_arguments(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog='ccpp-bench', description=__doc__.split('\n')[0])
     parser.add_argument('--policies', default=','.join(CLASSICAL_POLICIES),
@@ -127,6 +174,8 @@ def parse_arguments(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser.add_argument('--curve-maps', type=int, default=100,
                         help='episodes played at each curve budget (default 100)')
     parser.add_argument('--model', type=Path, help='TorchScript model for the dqn policies')
+    parser.add_argument('--offline-seconds', type=float, default=5.0,
+                        help="LKH-3's time limit per map for the offline reference (default 5)")
     parser.add_argument('--jobs', type=int, default=1,
                         help='processes that play episodes side by side (default 1; the '
                              'rollout planners take seconds a game). Deterministic policies give '
@@ -140,8 +189,9 @@ def parse_arguments(argv: Optional[Sequence[str]]) -> argparse.Namespace:
 def play_chunk(name: str, seed: int, options: Dict, episodes: Sequence[Episode], radius: int,
                rewards: RewardConfig, budget: Optional[int] = None) -> List[EpisodeResult]:
     """Play `episodes` in order with a fresh policy `name` (one worker's share of the games)."""
-    policy = make_policy(name, seed=seed, **options)
-    return [play_episode(policy, episode, radius, rewards, budget) for episode in episodes]
+    policy = make_bench_policy(name, seed, options)
+    return [play_episode(for_episode(policy, episode), episode, radius, rewards, budget)
+            for episode in episodes]
 
 
 class Player:
@@ -166,11 +216,12 @@ class Player:
         if self.pool is None:
             results = []
             for episode in episodes:
-                results.append(play_episode(policy, episode, self.radius, self.rewards, budget))
+                results.append(play_episode(for_episode(policy, episode), episode, self.radius,
+                                            self.rewards, budget))
                 if progress is not None:
                     progress.update()
             return results
-        options = self.options if name.startswith('dqn') else {}
+        options = self.options
         size = max(1, math.ceil(len(episodes) / (4 * self.jobs)))
         chunks = [episodes[i:i + size] for i in range(0, len(episodes), size)]
         futures = [self.pool.submit(play_chunk, name, self.seed, options, chunk, self.radius,
@@ -201,10 +252,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             episodes = list(parse_map_spec('thesis:200:0'))
         rewards = RewardConfig.from_yaml(args.rewards) if args.rewards else RewardConfig()
         names = [name.strip() for name in args.policies.split(',') if name.strip()]
-        options = {'model': args.model} if args.model else {}
-        policies = {name: make_policy(name, seed=args.seed,
-                                      **(options if name.startswith('dqn') else {}))
-                    for name in names}
+        options: Dict = {'offline_seconds': args.offline_seconds}
+        if args.model:
+            options['model'] = args.model
+        policies = {name: make_bench_policy(name, args.seed, options) for name in names}
     except (KeyError, ValueError, OSError) as error:
         print(f'ccpp-bench: {error}', file=sys.stderr)
         return 2
@@ -225,8 +276,16 @@ def report(args: argparse.Namespace, episodes: List[Episode], rewards: RewardCon
         for name, policy in policies.items():
             results[name] = player.play(name, policy, episodes, progress=progress)
     summary = {name: summarise(results[name]) for name in names}
+    if REFERENCE in results:
+        for name in names:
+            ratio = ratio_to(results[name], results[REFERENCE])
+            summary[name]['offline_ratio'] = ratio['ratio']
+            summary[name]['offline_ratio_games'] = ratio['games']
+    comparisons = compare_to_best_classical(names, summary, results)
     table = markdown_table(summary)
+    lines = [comparison_line(c) for c in comparisons]
     print(table)
+    print('\n'.join(lines))
     print(f'{len(episodes)} episodes per policy, sensing radius {args.radius}, '
           f'{time.time() - began:.1f} s')
 
@@ -247,6 +306,7 @@ def report(args: argparse.Namespace, episodes: List[Episode], rewards: RewardCon
             'radius': args.radius, 'rewards': rewards.__dict__,
             'maps': args.maps, 'scenarios': [str(s) for s in args.scenarios],
             'summary': summary,
+            'comparisons': comparisons,
             'coverage_vs_budget': {'budgets': budgets, 'episodes': len(curve_episodes),
                                    'coverage': curves},
             'episodes': {name: [r.to_json() for r in results[name]] for name in names},
@@ -254,7 +314,8 @@ def report(args: argparse.Namespace, episodes: List[Episode], rewards: RewardCon
         (args.out / 'results.json').write_text(json.dumps(document))
         (args.out / 'results.md').write_text(
             f'# ccpp-bench\n\n`{document["command"]}`\n\n{table}\n\n'
-            f'{len(episodes)} episodes per policy; sensing radius {args.radius}.\n')
+            + ''.join(f'- {line}\n' for line in lines) + '\n'
+            + f'{len(episodes)} episodes per policy; sensing radius {args.radius}.\n')
         print(f'results in {args.out.resolve()}')
     return 0
 

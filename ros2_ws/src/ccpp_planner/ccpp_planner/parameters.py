@@ -13,11 +13,13 @@ class PlannerParameters:
                             'time it becomes the budget of the run in progress', 1, 1000000)
     autostart: bool = parameter(False, 'start covering without waiting for start_coverage (a '
                                 'resumed run waits paused all the same)', read_only=True)
-    model_path: str = parameter('', 'TorchScript policy; empty: the shipped ccpp model',
-                                read_only=True)
-    lookahead: bool = parameter(False, 'decide by one step of rollout over the network '
-                                '(dqn-rollout): fewer moves per cell, slower decisions (see '
-                                'docs/benchmark.md)', read_only=True)
+    policy: str = parameter('dqn+safety', 'planner that picks each move: any registered policy '
+                            '(dqn+safety, the learned planner; dqn-rollout, the network with one '
+                            'step of rollout, fewer moves per cell and slower decisions; the '
+                            'classical warnsdorff-bt, greedy, boustrophedon-bt, spiral-bt, ...); '
+                            'the safety layer guards every choice', read_only=True)
+    model_path: str = parameter('', 'TorchScript policy of the learned planners; empty: the '
+                                'shipped ccpp model', read_only=True)
     cell_size: float = parameter(0.5, 'coverage cell edge (m), about the robot size', 0.05, 5.0,
                                  read_only=True)
     map_rows: int = parameter(40, 'coverage map rows (along odom y)', 1, 4000, read_only=True)

@@ -26,7 +26,8 @@ from ccpp_common.ros_parameters import apply_parameter_changes, declare_paramete
 from ccpp_planner.dqn.policy_file import PolicyFileError
 from ccpp_planner.game.grid import FREE, OBSTACLE, to_occupancy_rows, UNKNOWN, VISITED
 from ccpp_planner.parameters import PlannerParameters
-from ccpp_planner.policies.registry import make_policy
+from ccpp_planner.policies.base import Policy
+from ccpp_planner.policies.registry import make_policy, POLICIES, takes_model
 from ccpp_planner.runtime.coverage_map import CoverageMap, Pose2D
 from ccpp_planner.runtime.coverage_run import CoverageRun, RunLimits, RunState, STOP, Velocity
 from ccpp_planner.runtime.grid_cdr import GridView, read_occupancy_grid
@@ -84,13 +85,26 @@ def motion_limits(p: PlannerParameters) -> MotionLimits:
 class PlannerNode(Node):
     """Coverage planner: converts messages for the coverage run and publishes what it decides."""
 
+    def make_policy(self, p: PlannerParameters) -> Policy:
+        """Build the `policy` parameter's planner; a bad name or model stops the node, named."""
+        if p.policy not in NODE_POLICIES:
+            raise PolicyChoiceError(f'policy {p.policy!r} is not a planner this node runs; '
+                                    f'choose one of: {", ".join(NODE_POLICIES)}')
+        options = {}
+        if takes_model(p.policy) and p.model_path:
+            options['model'] = Path(p.model_path)
+        # A missing, corrupt or incompatible model stops the node here, naming the file.
+        policy = make_policy(p.policy, **options)
+        own = getattr(policy, 'own', policy)
+        self.model_path = getattr(own, 'model_path', '')
+        self.get_logger().info(f'planner: {p.policy}'
+                               + (f' ({self.model_path})' if self.model_path else ''))
+        return policy
+
     def __init__(self, **kwargs) -> None:
         super().__init__('planner_node', **kwargs)
         p = self.params = declare_parameters(self, PlannerParameters)
-        model = Path(p.model_path) if p.model_path else None
-        # A missing, corrupt or incompatible model stops the node here, naming the file.
-        policy = make_policy('dqn-rollout' if p.lookahead else 'dqn+safety', model=model)
-        self.model_path = getattr(policy, 'own', policy).model_path
+        policy = self.make_policy(p)
         coverage_map = CoverageMap(p.map_rows, p.map_cols, p.cell_size, p.map_origin_x,
                                    p.map_origin_y, p.clear_after, mark_after=p.mark_after,
                                    obstacle_range=p.obstacle_range)
@@ -295,7 +309,8 @@ class PlannerNode(Node):
         entry.values = [KeyValue(key=k, value=str(v)) for k, v in (
             ('coverage_ratio', f'{status.coverage_ratio:.3f}'), ('complete', status.complete),
             ('frontier_cells', status.frontier_cells), ('moves_made', status.moves_made),
-            ('budget_left', status.budget_left), ('model', str(self.model_path)))]
+            ('budget_left', status.budget_left), ('policy', self.params.policy),
+            ('model', str(self.model_path)))]
         inputs = DiagnosticStatus(
             level=DiagnosticStatus.WARN if self.rejections.total else DiagnosticStatus.OK,
             name='ccpp_planner: inputs', hardware_id='ccpp',
@@ -317,9 +332,17 @@ class PlannerNode(Node):
             super().destroy_node()
 
 
+# dqn-thesis plays only 10 x 10 maps; every other registered planner runs on any area.
+NODE_POLICIES = tuple(name for name in POLICIES if name != 'dqn-thesis')
+
+
+class PolicyChoiceError(ValueError):
+    """The `policy` parameter names no planner the node runs."""
+
+
 def main(args=None) -> None:
     # planner_node handles SIGINT itself, so that destroy_node still sends the zero Twist.
-    run_node(PlannerNode, 'planner_node', args, fatal_errors=(PolicyFileError,),
+    run_node(PlannerNode, 'planner_node', args, fatal_errors=(PolicyFileError, PolicyChoiceError),
              own_sigint=True)
 
 

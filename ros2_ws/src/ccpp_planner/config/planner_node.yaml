@@ -3,8 +3,8 @@ planner_node:
   ros__parameters:
     budget: 150  # movement budget of a run, in moves (cell steps); set at run time it becomes the budget of the run in progress
     autostart: false  # start covering without waiting for start_coverage (a resumed run waits paused all the same)
-    model_path: ''  # TorchScript policy; empty: the shipped ccpp model
-    lookahead: false  # decide by one step of rollout over the network (dqn-rollout): fewer moves per cell, slower decisions (see docs/benchmark.md)
+    policy: dqn+safety  # planner that picks each move: any registered policy (dqn+safety, the learned planner; dqn-rollout, the network with one step of rollout, fewer moves per cell and slower decisions; the classical warnsdorff-bt, greedy, boustrophedon-bt, spiral-bt, ...); the safety layer guards every choice
+    model_path: ''  # TorchScript policy of the learned planners; empty: the shipped ccpp model
     cell_size: 0.5  # coverage cell edge (m), about the robot size
     map_rows: 40  # coverage map rows (along odom y)
     map_cols: 40  # coverage map columns (along odom x)

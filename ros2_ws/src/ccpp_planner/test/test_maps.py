@@ -95,3 +95,21 @@ def test_map_spec_errors_say_what_is_expected():
         parse_map_spec('thesis:ten')
     with pytest.raises(ValueError, match='unknown kind'):
         parse_map_spec('maze:3:1')
+
+
+@pytest.mark.parametrize('kind,size', [('field', 48), ('rooms', 40), ('field', 16), ('rooms', 64)])
+def test_robot_scale_families_are_seeded_and_start_in_their_largest_area(kind, size):
+    from ccpp_planner.game.maps import generated_episodes
+    episodes = generated_episodes(kind, 8, seed=4, size=size)
+    again = generated_episodes(kind, 8, seed=4, size=size)
+    for episode, same in zip(episodes, again):
+        assert episode.obstacles.shape == (size, size)
+        assert (episode.obstacles == same.obstacles).all() and episode.start == same.start
+        assert episode.reachable.sum() >= 0.25 * size * size, episode.map_id
+        assert episode.budget == round(1.5 * episode.reachable.sum())
+    assert len({episode.obstacles.tobytes() for episode in episodes}) == 8
+
+
+def test_an_unknown_map_kind_names_every_kind():
+    with pytest.raises(ValueError, match='thesis, garden, field, rooms'):
+        list(parse_map_spec('forest:3:1'))

@@ -18,7 +18,7 @@ from rclpy.time import Time
 
 from ccpp_planner.dqn.policy_file import PolicyFileError
 from ccpp_planner.game.grid import OBSTACLE
-from ccpp_planner.planner_node import PlannerNode
+from ccpp_planner.planner_node import PlannerNode, PolicyChoiceError
 from ccpp_planner.runtime.coverage_run import RunState
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -73,13 +73,13 @@ def no_target_is_a_known_obstacle(node):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('lookahead', [False, True])
-def test_shipped_model_covers_a_small_grid_world_without_entering_an_obstacle(ros, lookahead):
+@pytest.mark.parametrize('policy', ['dqn+safety', 'dqn-rollout', 'warnsdorff-bt'])
+def test_every_kind_of_planner_covers_a_small_grid_world_without_entering_an_obstacle(ros, policy):
     obstacles = np.zeros((6, 6), dtype=bool)
     obstacles[2, 2:4] = True
     obstacles[4, 0] = True
     world = GridWorld(ros, obstacles, start=(0, 0))
-    node = planner(ros, autostart=True, lookahead=lookahead)
+    node = planner(ros, autostart=True, policy=policy)
     assert run(ros, world, node, until=lambda: node.run.state == RunState.DONE,
                check=no_target_is_a_known_obstacle(node), limit=90.0), node.run.reason
     counts = node.run.map.counts(node.run.robot)
@@ -87,6 +87,13 @@ def test_shipped_model_covers_a_small_grid_world_without_entering_an_obstacle(ro
     assert counts['covered_cells'] == 33 == counts['reachable_known_cells']
     assert not any(obstacles[cell] for cell in world.cells_entered)
     assert not any(obstacles[cell] for cell in node.run.counters.path)
+
+
+def test_an_unknown_policy_stops_the_node_naming_the_planners_it_runs(ros):
+    with pytest.raises(PolicyChoiceError) as error:
+        planner(ros, policy='offline')  # the benchmark's reference needs the true map
+    assert 'warnsdorff-bt' in str(error.value) and 'dqn+safety' in str(error.value)
+    assert 'dqn-thesis' not in str(error.value)
 
 
 @pytest.mark.slow

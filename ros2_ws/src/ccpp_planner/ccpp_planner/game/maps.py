@@ -103,13 +103,110 @@ def garden_map(rng: np.random.Generator, size: int = 32) -> np.ndarray:
 def garden_episodes(count: int, seed: int, size: int = 32,
                     budget_factor: float = 1.5) -> List[Episode]:
     """Return garden games: start in the largest lawn area, budget = factor x reachable."""
+    return generated_episodes('garden', count, seed, size, budget_factor)
+
+
+def inside_polygon(vertices: np.ndarray, rows: int, cols: int) -> np.ndarray:
+    """Return which cell centres of a rows x cols grid lie inside `vertices` ((N, 2) row, col).
+
+    The even-odd crossing rule, vectorised over the cells: a few lines of numpy instead of a
+    drawing library in a robot package.
+    """
+    r, c = np.mgrid[0:rows, 0:cols] + 0.5
+    inside = np.zeros((rows, cols), dtype=bool)
+    for (r0, c0), (r1, c1) in zip(vertices, np.roll(vertices, -1, axis=0)):
+        if r0 == r1:
+            continue
+        crosses = (r0 <= r) != (r1 <= r)
+        at = c0 + (r - r0) * (c1 - c0) / (r1 - r0)
+        inside ^= crosses & (c < at)
+    return inside
+
+
+def random_polygon(rng: np.random.Generator, centre: Tuple[float, float], radius: float,
+                   corners: int, roughness: float) -> np.ndarray:
+    """Return a star-shaped polygon: `corners` vertices at radii radius x (1 ± roughness).
+
+    The vertices lie at evenly spaced angles, each jittered by up to a third of the spacing.
+    """
+    spacing = 2 * np.pi / corners
+    angles = (rng.uniform(0, spacing) + spacing * np.arange(corners)
+              + rng.uniform(-spacing / 3, spacing / 3, corners))
+    radii = radius * (1 + roughness * rng.uniform(-1, 1, corners))
+    return np.stack([centre[0] + radii * np.sin(angles), centre[1] + radii * np.cos(angles)], 1)
+
+
+def field_map(rng: np.random.Generator, size: int = 48) -> np.ndarray:
+    """Draw a field: a rough polygon of lawn with holes (ponds, tree islands, sheds) and trees."""
+    half = size / 2
+    outline = random_polygon(rng, (half, half), 0.42 * size, int(rng.integers(5, 10)), 0.25)
+    obstacles = ~inside_polygon(outline, size, size)
+    for _ in range(rng.integers(1, 4)):  # holes: polygons well inside the field
+        centre = tuple(rng.uniform(0.3 * size, 0.7 * size, 2))
+        hole = random_polygon(rng, centre, rng.uniform(0.04, 0.1) * size,
+                              int(rng.integers(3, 7)), 0.4)
+        obstacles |= inside_polygon(hole, size, size)
+    for _ in range(rng.integers(size // 8, size // 4)):  # single trees
+        row, col = rng.integers(0, size, size=2)
+        obstacles[row, col] = True
+    return obstacles
+
+
+def rooms_map(rng: np.random.Generator, size: int = 40) -> np.ndarray:
+    """Draw rooms and corridors: walls that split the floor recursively, with doors, and furniture.
+
+    Each split leaves a door one to three cells wide; a split along a long side may leave a
+    corridor (two walls with a gap between them).
+    """
+    obstacles = np.zeros((size, size), dtype=bool)
+
+    def split(top: int, left: int, bottom: int, right: int, depth: int) -> None:
+        height, width = bottom - top, right - left
+        if depth == 0 or max(height, width) < 10 or min(height, width) < 4:
+            if height > 4 and width > 4 and rng.random() < 0.7:  # a piece of furniture
+                h = rng.integers(1, max(2, height // 3) + 1)
+                w = rng.integers(1, max(2, width // 3) + 1)
+                row, col = rng.integers(top + 1, bottom - h), rng.integers(left + 1, right - w)
+                obstacles[row:row + h, col:col + w] = True
+            return
+        corridor = 2 if max(height, width) >= 14 and rng.random() < 0.3 else 0
+        if height >= width:
+            at = int(rng.integers(top + 4, bottom - 4 - corridor))
+            for wall in {at, at + corridor + 1} if corridor else {at}:
+                obstacles[wall, left:right] = True
+                door = int(rng.integers(left, right - 3))
+                obstacles[wall, door:door + int(rng.integers(1, 4))] = False
+            split(top, left, at, right, depth - 1)
+            split(at + 1 + (corridor + 1 if corridor else 0), left, bottom, right, depth - 1)
+        else:
+            at = int(rng.integers(left + 4, right - 4 - corridor))
+            for wall in {at, at + corridor + 1} if corridor else {at}:
+                obstacles[top:bottom, wall] = True
+                door = int(rng.integers(top, bottom - 3))
+                obstacles[door:door + int(rng.integers(1, 4)), wall] = False
+            split(top, left, bottom, at, depth - 1)
+            split(top, at + 1 + (corridor + 1 if corridor else 0), bottom, right, depth - 1)
+
+    split(0, 0, size, size, 4)
+    return obstacles
+
+
+GENERATORS = {'garden': (garden_map, 32), 'field': (field_map, 48), 'rooms': (rooms_map, 40)}
+'Robot-scale map families of `--maps`: kind -> (generator, default side).'
+
+
+def generated_episodes(kind: str, count: int, seed: int, size: Optional[int] = None,
+                       budget_factor: float = 1.5) -> List[Episode]:
+    """Return games of family `kind`: start in the largest area, budget = factor x reachable."""
+    generator, default = GENERATORS[kind]
+    size = size or default
     rng = np.random.default_rng(seed)
     episodes = []
     for index in range(count):
-        obstacles = garden_map(rng, size)
+        obstacles = generator(rng, size)
         start = random_free_start(obstacles, rng, largest_area=True)
         reachable = int(reachable_cells(obstacles, start).sum())
-        episodes.append(Episode(f'garden{size}-{seed}-{index}', obstacles, start,
+        episodes.append(Episode(f'{kind}{size}-{seed}-{index}', obstacles, start,
                                 int(round(budget_factor * reachable))))
     return episodes
 
@@ -211,7 +308,7 @@ def load_scenarios(path: Path, cell_size: float) -> List[Episode]:
 
 
 def parse_map_spec(spec: str) -> Iterator[Episode]:
-    """Expand a `--maps` spec: thesis:COUNT:SEED[:SIZE] or garden:COUNT:SEED[:SIZE]."""
+    """Expand a `--maps` spec: KIND:COUNT:SEED[:SIZE], KIND thesis, garden, field or rooms."""
     parts = spec.split(':')
     try:
         kind, count, seed = parts[0], int(parts[1]), int(parts[2])
@@ -220,6 +317,7 @@ def parse_map_spec(spec: str) -> Iterator[Episode]:
         raise ValueError(f'map spec {spec!r}: expected KIND:COUNT:SEED[:SIZE]') from error
     if kind == 'thesis':
         return iter(thesis_episodes(count, seed, size or 10))
-    if kind == 'garden':
-        return iter(garden_episodes(count, seed, size or 32))
-    raise ValueError(f'map spec {spec!r}: unknown kind {kind!r} (thesis, garden)')
+    if kind in GENERATORS:
+        return iter(generated_episodes(kind, count, seed, size))
+    raise ValueError(f'map spec {spec!r}: unknown kind {kind!r} '
+                     f'(thesis, {", ".join(GENERATORS)})')
