@@ -5,7 +5,7 @@
 #   bash scripts/bench.sh robot    the robot-scale tables only, and out/scale.png
 # Games are split over JOBS processes (default: every core). The rollout planners take most of
 # the time (dqn-rollout about 2 s a 10 x 10 game on one core); on the robot-scale maps
-# warnsdorff-rollout runs where the area is at most 48 x 48, and dqn-rollout not at all (hours).
+# warnsdorff-rollout plays 10 maps a family, and dqn-rollout none (hours).
 # Held-out seeds: 7 for the thesis game, 11 for every robot-scale family; training uses others.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -21,16 +21,20 @@ if [[ $what == all || $what == thesis ]]; then
         --policies $classical,warnsdorff-rollout,dqn,dqn+safety,dqn-rollout,dqn-thesis,offline
 fi
 if [[ $what == all || $what == robot ]]; then
-    bench --maps garden:100:11:32 --policies $classical,warnsdorff-rollout,dqn,dqn+safety,offline \
-        --out "$root/out/bench-garden-32"
-    bench --maps field:50:11:48 --policies $classical,warnsdorff-rollout,dqn,dqn+safety,offline \
-        --out "$root/out/bench-field-48"
-    bench --maps rooms:50:11:40 --policies $classical,warnsdorff-rollout,dqn,dqn+safety,offline \
-        --out "$root/out/bench-rooms-40"
-    bench --scenarios "$share/scenarios/basement.yaml" --cell-size 0.5 \
-        --policies $classical,warnsdorff-rollout,dqn,dqn+safety,offline --out "$root/out/bench-basement"
-    bench --maps garden:50:11:64 --policies $classical,dqn,dqn+safety,offline \
-        --out "$root/out/bench-garden-64"
+    robot=$classical,dqn,dqn+safety,offline
+    bench --maps garden:100:11:32 --policies $robot --out "$root/out/bench-garden-32"
+    bench --maps field:50:11:48 --policies $robot --out "$root/out/bench-field-48"
+    bench --maps rooms:50:11:40 --policies $robot --out "$root/out/bench-rooms-40"
+    bench --scenarios "$share/scenarios/basement.yaml" --cell-size 0.5 --policies $robot \
+        --out "$root/out/bench-basement"
+    bench --maps garden:50:11:64 --policies $robot --out "$root/out/bench-garden-64"
+    # warnsdorff-rollout takes about 45 s a 32 x 32 garden on one core (its four rollouts a
+    # decision each play to the end): it plays the first 10 maps of each family, beside the
+    # best online planners and offline on the same maps.
+    rollout=warnsdorff-bt,warnsdorff-rollout,dqn+safety,offline
+    bench --maps garden:10:11:32 --policies $rollout --out "$root/out/bench-rollout-garden-32"
+    bench --maps field:10:11:48 --policies $rollout --out "$root/out/bench-rollout-field-48"
+    bench --maps rooms:10:11:40 --policies $rollout --out "$root/out/bench-rollout-rooms-40"
     folders=()
     for family in thesis-1000 garden-32 rooms-40 field-48 basement garden-64; do
         [[ -f $root/out/bench-$family/results.json ]] && folders+=("$root/out/bench-$family")

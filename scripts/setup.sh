@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Set up everything ccpp needs, from nothing, on Debian 12 / CPython 3.11; idempotent.
-#   1. Debian packages (cmake, libusb for open3d)   2. the virtual environment .venv with the pinned
-#   requirements   3. the fix of the ROS wheels' hard-coded CMake paths   4. colcon build of ros2_ws.
+#   1. Debian packages (cmake, libusb for open3d, chromium for the browser tests)   2. the virtual
+#   environment .venv with the pinned requirements   3. the fix of the ROS wheels' hard-coded
+#   CMake paths   4. colcon build of ros2_ws.
 # Each step is skipped when its inputs did not change, so a second run takes seconds.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -11,7 +12,7 @@ log() { printf '[setup] %s\n' "$*"; }
 
 # 1. Debian packages.
 missing=()
-for deb in cmake libusb-1.0-0; do
+for deb in cmake libusb-1.0-0 chromium; do
     dpkg -s "$deb" >/dev/null 2>&1 || missing+=("$deb")
 done
 if [ ${#missing[@]} -gt 0 ]; then

@@ -20,6 +20,9 @@
   <exec_depend>python3-gymnasium-pip</exec_depend>
   <exec_depend>python3-tensorboard-pip</exec_depend>
   <exec_depend>python3-elkai-pip</exec_depend>
+  <exec_depend>python3-flask</exec_depend>
+
+  <test_depend>python3-playwright-pip</test_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

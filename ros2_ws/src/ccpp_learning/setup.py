@@ -10,6 +10,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
     ],
+    package_data={'ccpp_learning.game_web': ['static/*']},
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='ccpp maintainers',
@@ -20,6 +21,7 @@ setup(
     entry_points={
         'console_scripts': [
             'ccpp-bench = ccpp_learning.bench:main',
+            'ccpp-game = ccpp_learning.game_web.cli:main',
             'ccpp-game-speed = ccpp_learning.game_speed:main',
             'ccpp-train = ccpp_learning.train:main',
             'ccpp-policy-latency = ccpp_learning.policy_latency:main',

@@ -21,6 +21,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ccpp_learning.evaluation import ratio_to, sign_test, summarise
+from ccpp_learning.game_web.session import map_rows, RESULTS_VERSION
 from ccpp_planner.game.coverage_game import RewardConfig
 from ccpp_planner.game.maps import Episode, load_scenarios, parse_map_spec
 from ccpp_planner.policies.play import EpisodeResult, play_episode
@@ -302,6 +303,7 @@ def report(args: argparse.Namespace, episodes: List[Episode], rewards: RewardCon
         plot_trajectories(args.out / 'trajectories.png', episodes[:args.examples],
                           {name: results[name][:args.examples] for name in names})
         document = {
+            'format_version': RESULTS_VERSION,
             'command': 'ccpp-bench ' + ' '.join(args.argv),
             'radius': args.radius, 'rewards': rewards.__dict__,
             'maps': args.maps, 'scenarios': [str(s) for s in args.scenarios],
@@ -310,6 +312,7 @@ def report(args: argparse.Namespace, episodes: List[Episode], rewards: RewardCon
             'coverage_vs_budget': {'budgets': budgets, 'episodes': len(curve_episodes),
                                    'coverage': curves},
             'episodes': {name: [r.to_json() for r in results[name]] for name in names},
+            'map_grids': {e.map_id: map_rows(e.obstacles) for e in episodes},
         }
         (args.out / 'results.json').write_text(json.dumps(document))
         (args.out / 'results.md').write_text(

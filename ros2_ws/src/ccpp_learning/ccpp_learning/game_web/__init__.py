@@ -1,0 +1,1 @@
+"""ccpp-game: the coverage game in a browser, for people, and the replay of benchmark episodes."""
