@@ -103,7 +103,7 @@ ROSDEP_KEYS = {
     'open3d': 'python3-open3d', 'cv2': 'python3-opencv', 'rosbags': 'python3-rosbags-pip',
     'mcap': 'python3-mcap-pip', 'tensorboard': 'python3-tensorboard-pip',
     'numba': 'python3-numba', 'elkai': 'python3-elkai-pip',
-    'flask': 'python3-flask',
+    'flask': 'python3-flask', 'ray': 'python3-ray-pip',
 }
 
 
@@ -112,7 +112,7 @@ PACKAGES = ['ccpp_common', 'ccpp_planner', 'ccpp_learning', 'ccpp_perception', '
 ROBOT_PACKAGES = ['ccpp_common', 'ccpp_planner', 'ccpp_perception']
 TOOL_ONLY_KEYS = {'python3-matplotlib', 'python3-tqdm', 'python3-gymnasium-pip',
                   'python3-tensorboard-pip', 'python3-open3d', 'python3-elkai-pip',
-                  'python3-flask'}
+                  'python3-flask', 'python3-ray-pip'}
 
 
 def runtime_imports(package: str) -> set:

@@ -21,6 +21,7 @@
   <exec_depend>python3-tensorboard-pip</exec_depend>
   <exec_depend>python3-elkai-pip</exec_depend>
   <exec_depend>python3-flask</exec_depend>
+  <exec_depend>python3-ray-pip</exec_depend>
 
   <test_depend>python3-playwright-pip</test_depend>
 

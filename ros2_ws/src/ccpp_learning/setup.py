@@ -24,6 +24,7 @@ setup(
             'ccpp-game = ccpp_learning.game_web.cli:main',
             'ccpp-game-speed = ccpp_learning.game_speed:main',
             'ccpp-train = ccpp_learning.train:main',
+            'ccpp-train-scale = ccpp_learning.scale_dagger:main',
             'ccpp-policy-latency = ccpp_learning.policy_latency:main',
         ],
     },

@@ -8,10 +8,8 @@ writes results.json (every episode with its full path), results.md (the table), 
 """
 
 import argparse
-from concurrent.futures import ProcessPoolExecutor
 import json
 import math
-import multiprocessing
 from pathlib import Path
 import sys
 import time
@@ -21,6 +19,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ccpp_learning.evaluation import ratio_to, sign_test, summarise
+from ccpp_learning.fanout import FanOut
 from ccpp_learning.game_web.session import map_rows, RESULTS_VERSION
 from ccpp_planner.game.coverage_game import RewardConfig
 from ccpp_planner.game.maps import Episode, load_scenarios, parse_map_spec
@@ -181,6 +180,10 @@ def parse_arguments(argv: Optional[Sequence[str]]) -> argparse.Namespace:
                         help='processes that play episodes side by side (default 1; the '
                              'rollout planners take seconds a game). Deterministic policies give '
                              'the same paths with any split; random draws anew per share')
+    parser.add_argument('--ray', metavar='auto|local|ADDRESS',
+                        help='play the shares over Ray instead of the local process pool: '
+                             "auto joins this machine's cluster, local starts one with --jobs "
+                             'CPUs, or a cluster address')
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error('--jobs must be at least 1')
@@ -203,18 +206,15 @@ class Player:
     """
 
     def __init__(self, jobs: int, seed: int, options: Dict, radius: int,
-                 rewards: RewardConfig) -> None:
+                 rewards: RewardConfig, ray: Optional[str] = None) -> None:
         self.jobs, self.seed, self.options = jobs, seed, options
         self.radius, self.rewards = radius, rewards
-        self.pool = None
-        if jobs > 1:
-            # spawn, not fork: the parent already holds torch and its thread pools.
-            self.pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context('spawn'))
+        self.fanout = FanOut(jobs, ray)
 
     def play(self, name: str, policy, episodes: Sequence[Episode],
              budget: Optional[int] = None, progress: Optional[tqdm] = None) -> List[EpisodeResult]:
         """Return the results of `policy` (called `name`) on `episodes`."""
-        if self.pool is None:
+        if not self.fanout.parallel:
             results = []
             for episode in episodes:
                 results.append(play_episode(for_episode(policy, episode), episode, self.radius,
@@ -225,18 +225,18 @@ class Player:
         options = self.options
         size = max(1, math.ceil(len(episodes) / (4 * self.jobs)))
         chunks = [episodes[i:i + size] for i in range(0, len(episodes), size)]
-        futures = [self.pool.submit(play_chunk, name, self.seed, options, chunk, self.radius,
-                                    self.rewards, budget) for chunk in chunks]
+        getters = self.fanout.submit_all(play_chunk, [
+            (name, self.seed, options, chunk, self.radius, self.rewards, budget)
+            for chunk in chunks])
         results = []
-        for future, chunk in zip(futures, chunks):
-            results.extend(future.result())
+        for get, chunk in zip(getters, chunks):
+            results.extend(get())
             if progress is not None:
                 progress.update(len(chunk))
         return results
 
     def close(self) -> None:
-        if self.pool is not None:
-            self.pool.shutdown()
+        self.fanout.close()
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -262,7 +262,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return 2
 
     began = time.time()
-    player = Player(args.jobs, args.seed, options, args.radius, rewards)
+    try:
+        player = Player(args.jobs, args.seed, options, args.radius, rewards, args.ray)
+    except (ImportError, ConnectionError, RuntimeError, ValueError) as error:
+        print(f'ccpp-bench: --ray {args.ray}: {error}', file=sys.stderr)
+        return 2
     try:
         return report(args, episodes, rewards, names, policies, player, began)
     finally:

@@ -15,15 +15,14 @@ Labelling (four simulated games a state) is split over processes; the fine-tunin
 epochs over the labels. Times: docs/training.md.
 """
 
-from concurrent.futures import ProcessPoolExecutor
-import multiprocessing
 from pathlib import Path
-from typing import List, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 import torch
 from torch import nn
 
+from ccpp_learning.fanout import FanOut
 from ccpp_planner.game.coverage_game import CoverageGames
 from ccpp_planner.game.maps import Episode, thesis_episodes
 from ccpp_planner.game.search import blocked_moves
@@ -76,12 +75,8 @@ def label_games(model: Path, labeller: str, episodes: Sequence[Episode], explore
     return np.stack(planes_out), np.stack(features_out), np.stack(scores_out)
 
 
-def _label_share(args) -> Labels:
-    return label_games(*args)
-
-
 def label_round(model: Path, labeller: str, games: int, map_seed: int, explore: float,
-                jobs: int = 1, map_size: int = 10) -> Labels:
+                jobs: int = 1, map_size: int = 10, ray: Optional[str] = None) -> Labels:
     """Label `games` fresh thesis games (seed `map_seed`), split over `jobs` processes.
 
     The labels are the same, in the same order, for any number of jobs: each game has its own
@@ -92,13 +87,11 @@ def label_round(model: Path, labeller: str, games: int, map_seed: int, explore: 
     bounds = np.linspace(0, games, jobs + 1).astype(int)
     shares = [(model, labeller, episodes[low:high], explore, seeds[low:high])
               for low, high in zip(bounds[:-1], bounds[1:]) if high > low]
-    if len(shares) == 1:
-        parts = [_label_share(shares[0])]
-    else:
-        # Spawned, not forked: a forked child would inherit torch's thread pool mid-state.
-        context = multiprocessing.get_context('spawn')
-        with ProcessPoolExecutor(len(shares), mp_context=context) as pool:
-            parts = list(pool.map(_label_share, shares))
+    fanout = FanOut(len(shares) if len(shares) > 1 else 1, ray)
+    try:
+        parts = fanout.run(label_games, shares)
+    finally:
+        fanout.close()
     return tuple(np.concatenate([part[i] for part in parts]) for i in range(3))
 
 

@@ -38,11 +38,28 @@ class RolloutTeacher(Policy):
                 moves.append(action)
         return moves
 
+    def move_scores(self, known: np.ndarray, robot: Cell, budget_left: int) -> np.ndarray:
+        """Return each move's score on the true map: cells covered minus `move_cost` per move.
+
+        NaN for a move into an obstacle or off the map (the labels of ccpp_learning.scale_dagger).
+        """
+        scores = np.full(4, np.nan)
+        moves = self.legal_moves(robot)
+        if moves:
+            score = self._rollouts(known, robot, budget_left, moves)
+            scores[moves] = score[moves]
+        return scores
+
     def act(self, known, robot, budget_left):
-        games, visited = self.games, known == VISITED
         moves = self.legal_moves(robot)
         if not moves:
             return 0
+        score = self._rollouts(known, robot, budget_left, moves)
+        return max(moves, key=lambda action: score[action])
+
+    def _rollouts(self, known: np.ndarray, robot: Cell, budget_left: int,
+                  moves: List[int]) -> np.ndarray:
+        games, visited = self.games, known == VISITED
         for action in range(4):
             games.reset_game(action, self.obstacles, robot, budget_left if action in moves else 0)
             games.known[action][visited] = VISITED
@@ -51,5 +68,4 @@ class RolloutTeacher(Policy):
             self.base[action].moved(action)  # its first move is the one under test
         games.step(np.arange(4))
         play_out(games, self.base)
-        score = games.covered - self.move_cost * games.moves
-        return max(moves, key=lambda action: score[action])
+        return games.covered - self.move_cost * games.moves

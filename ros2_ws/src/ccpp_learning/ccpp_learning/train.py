@@ -135,6 +135,9 @@ class TrainConfig:
     'Large-margin loss of DAgger: a best move must beat every worse move by this much.'
     dagger_jobs: int = 1
     'Processes that label (the labels are the same for any number).'
+    dagger_ray: str = ''
+    ('Label over Ray instead of processes: auto, local or a cluster address '
+     '(ccpp_learning.fanout); empty: the local pool.')
 
 
 PRESETS = {
@@ -537,7 +540,8 @@ def run_dagger(network: nn.Module, spec: ObservationSpec, config: TrainConfig, r
         # (1 000 000), nor the benchmark's (7).
         labels.append(dagger.label_round(student, config.dagger_labeller, config.dagger_games,
                                          2_000_000 + round_index, config.dagger_explore,
-                                         config.dagger_jobs, config.map_size))
+                                         config.dagger_jobs, config.map_size,
+                                         config.dagger_ray or None))
         dagger.save_labels(labels_path, labels[-1])
         every = tuple(np.concatenate([part[i] for part in labels]) for i in range(3))
         before = dagger.agreement(network, labels[-1])

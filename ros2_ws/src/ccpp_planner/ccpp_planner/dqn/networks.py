@@ -1,8 +1,8 @@
 """Q-networks of the DQN planner, one per observation preset.
 
 * ``thesis`` — two padded convolutions, three fully connected layers of 128, 4 Q-values.
-* ``ccpp`` — a multilayer perceptron over the window and the features with a dueling head; one
-  network runs on maps of any size.
+* ``ccpp`` — a multilayer perceptron over the planes (v2: one window; v3: four scales) and the
+  features with a dueling head; one network runs on maps of any size.
 """
 
 import torch
@@ -38,6 +38,11 @@ class EgocentricQNetwork(nn.Module):
 
     def __init__(self, spec: ObservationSpec, hidden: int = 256) -> None:
         super().__init__()
+        # v3 planes are fractions in 0..255 (MultiScaleObservation.PLANE_SCALE); v2 planes 0/1.
+        # A perceptron, not Jonnarth et al.'s grouped convolutions per scale: 20 planes of
+        # 11 x 11 are 2,420 inputs, and one 256-wide layer over them decides in well under a
+        # millisecond on one core (docs/benchmark.md).
+        self.input_scale = 1.0 / 255.0 if spec.version >= 3 else 1.0
         inputs = spec.planes * spec.height * spec.width + spec.features
         self.trunk = nn.Sequential(nn.Linear(inputs, hidden), nn.ReLU(),
                                    nn.Linear(hidden, hidden), nn.ReLU())
@@ -45,7 +50,7 @@ class EgocentricQNetwork(nn.Module):
         self.advantage = nn.Linear(hidden, len(ACTIONS))
 
     def forward(self, planes: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
-        hidden = self.trunk(torch.cat([planes.flatten(1), features], dim=1))
+        hidden = self.trunk(torch.cat([planes.flatten(1) * self.input_scale, features], dim=1))
         advantage = self.advantage(hidden)
         return self.value(hidden) + advantage - advantage.mean(dim=1, keepdim=True)
 

@@ -2,8 +2,13 @@
 
 * ``thesis`` — faithful to the source thesis: the whole known n x n map as three planes
   (obstacles, coverage, robot position), the last 4 frames stacked. Fixed map size.
-* ``ccpp`` — egocentric: a (2k+1)^2 window of the known map centred on the robot (obstacle or
+* ``ccpp`` v3 (current) — egocentric at several scales (`MultiScaleObservation`): 11 x 11 blocks
+  of 1, 3, 9 and 27 cells a side around the robot, so that the coarsest sees a 297-cell square,
+  the whole of a 64 x 64 area from any cell; each block holds the fraction of its cells that are
+  obstacle or outside, free unvisited, visited, unknown and frontier. Plus `EgocentricFeatures`.
+* ``ccpp`` v2 — a single (2k+1)^2 window of the known map centred on the robot (obstacle or
   outside, free unvisited, visited, unknown), plus the named features of `EgocentricFeatures`.
+  The models trained on 10 x 10 games (`ccpp_dqn.pt`) use it; they still load.
 """
 
 from dataclasses import dataclass
@@ -14,8 +19,10 @@ import numpy as np
 from ccpp_planner.game.grid import ACTION_STEPS, FREE, OBSTACLE, UNKNOWN, VISITED
 from ccpp_planner.game.search import blocked_moves, onward_degree, path_to_nearest_unvisited
 
-# Bumped whenever a preset's observation changes: a policy file of another version is refused.
-OBSERVATION_VERSIONS = {'ccpp': 2, 'thesis': 1}
+# Bumped whenever a preset's observation changes: the version this code builds for new networks,
+# and the versions it still reads (a policy file of any other version is refused).
+OBSERVATION_VERSIONS = {'ccpp': 3, 'thesis': 1}
+SUPPORTED_VERSIONS = {'ccpp': (2, 3), 'thesis': (1,)}
 
 
 @dataclass
@@ -73,7 +80,7 @@ class EgocentricObservation:
         self.window_radius = window_radius
         self.budget_scale = budget_scale
         side = 2 * window_radius + 1
-        self.spec = ObservationSpec('ccpp', self.PLANES, side, side, self.FEATURES)
+        self.spec = ObservationSpec('ccpp', self.PLANES, side, side, self.FEATURES, version=2)
         # The heading is the one piece of history: the direction of each game's last move.
         self.last_robot = np.full((0, 2), -2, dtype=np.int64)
         self.heading = np.full(0, -1, dtype=np.int64)
@@ -108,6 +115,11 @@ class EgocentricObservation:
     def build_one(self, known: np.ndarray, robot: Sequence[int], budget_left: int,
                   planes: np.ndarray, features: np.ndarray, heading: int = -1) -> None:
         """Write one game's observation into `planes` (C, h, w) and `features` (F,)."""
+        self.window_planes(known, robot, planes)
+        self.write_features(known, robot, budget_left, features, heading)
+
+    def window_planes(self, known: np.ndarray, robot: Sequence[int], planes: np.ndarray) -> None:
+        """Write the window around the robot into `planes` (4, h, w), one plane per state."""
         k = self.window_radius
         rows, cols = known.shape
         r0, c0 = robot[0] - k, robot[1] - k
@@ -119,6 +131,11 @@ class EgocentricObservation:
         planes[1] = window == FREE
         planes[2] = window == VISITED
         planes[3] = window == UNKNOWN
+
+    def write_features(self, known: np.ndarray, robot: Sequence[int], budget_left: int,
+                       features: np.ndarray, heading: int = -1) -> None:
+        """Write the named features of `EgocentricFeatures` into `features` (F,)."""
+        rows, cols = known.shape
         features[:] = 0.0
         f = EgocentricFeatures
         robot = (int(robot[0]), int(robot[1]))
@@ -162,6 +179,67 @@ class EgocentricObservation:
         return planes, features
 
 
+class MultiScaleObservation(EgocentricObservation):
+    """The ccpp preset v3: the known map pooled at scales 1, 3, 9 and 27 around the robot.
+
+    Plane `5 * s + c` is channel c (obstacle or outside, free unvisited, visited, unknown,
+    frontier) at scale s; block (i, j) of scale b covers the b x b cells centred
+    (i - k) * b rows and (j - k) * b columns from the robot, and holds the fraction of them in that
+    channel (cells outside the map count as obstacle), stored as round(255 x sqrt(fraction)) in a
+    uint8: replay memories and labels stay uint8, the network divides by 255, and the square
+    root keeps one unvisited cell in a 27 x 27 block visible (9, not 0). Sums over blocks come from
+    integral images, so a decision costs about the same on any map size.
+    """
+
+    PLANE_SCALE = 255
+
+    SCALES = (1, 3, 9, 27)
+    CHANNELS = 5
+    PLANES = CHANNELS * len(SCALES)
+
+    def __init__(self, window_radius: int = 5, budget_scale: float = 150.0) -> None:
+        super().__init__(window_radius, budget_scale)
+        side = 2 * window_radius + 1
+        self.spec = ObservationSpec('ccpp', self.PLANES, side, side, self.FEATURES, version=3)
+        offsets = np.arange(-window_radius, window_radius + 1)
+        # Per scale, the first row (column) offset of every block, and the block side.
+        self._low = np.concatenate([offsets * b - b // 2 for b in self.SCALES])
+        self._side = np.repeat(np.array(self.SCALES), side)
+
+    def window_planes(self, known: np.ndarray, robot: Sequence[int], planes: np.ndarray) -> None:
+        rows, cols = known.shape
+        channels = np.zeros((self.CHANNELS, rows, cols), dtype=np.int32)
+        channels[0] = known == OBSTACLE
+        channels[1] = known == FREE
+        channels[2] = known == VISITED
+        unknown = known == UNKNOWN
+        channels[3] = unknown
+        beside_unknown = np.zeros_like(unknown)
+        beside_unknown[1:] |= unknown[:-1]
+        beside_unknown[:-1] |= unknown[1:]
+        beside_unknown[:, 1:] |= unknown[:, :-1]
+        beside_unknown[:, :-1] |= unknown[:, 1:]
+        channels[4] = beside_unknown & ((known == FREE) | (known == VISITED))
+        integral = np.zeros((self.CHANNELS, rows + 1, cols + 1), dtype=np.int32)
+        integral[:, 1:, 1:] = channels.cumsum(1).cumsum(2)
+        top = np.clip(robot[0] + self._low, 0, rows)
+        bottom = np.clip(robot[0] + self._low + self._side, 0, rows)
+        left = np.clip(robot[1] + self._low, 0, cols)
+        right = np.clip(robot[1] + self._low + self._side, 0, cols)
+        side = 2 * self.window_radius + 1
+        for scale_index, block in enumerate(self.SCALES):
+            rs = slice(scale_index * side, (scale_index + 1) * side)
+            t, b_, l_, r_ = top[rs, None], bottom[rs, None], left[None, rs], right[None, rs]
+            sums = (integral[:, b_, r_] - integral[:, t, r_] - integral[:, b_, l_]
+                    + integral[:, t, l_])  # (channels, side, side)
+            area = float(block * block)
+            inside = (b_ - t) * (r_ - l_)
+            fractions = sums / area
+            fractions[0] += (area - inside) / area  # outside the map is obstacle
+            planes[self.CHANNELS * scale_index:self.CHANNELS * (scale_index + 1)] = np.rint(
+                np.sqrt(np.minimum(fractions, 1.0)) * self.PLANE_SCALE)
+
+
 class ThesisObservation:
     """The thesis preset's observation: obstacle, coverage and robot planes, 4 frames stacked."""
 
@@ -201,8 +279,10 @@ class ThesisObservation:
 
 
 def make_observation(spec: ObservationSpec, batch: int = 1):
-    """Return the observation builder that produces `spec`."""
-    if spec.preset == 'ccpp':
+    """Return the observation builder that produces `spec` (its preset and version)."""
+    if spec.preset == 'ccpp' and spec.version == 3:
+        return MultiScaleObservation(window_radius=(spec.height - 1) // 2)
+    if spec.preset == 'ccpp' and spec.version == 2:
         return EgocentricObservation(window_radius=(spec.height - 1) // 2)
     if spec.preset == 'thesis':
         return ThesisObservation(size=spec.height, batch=batch)

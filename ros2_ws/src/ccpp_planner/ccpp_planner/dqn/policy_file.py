@@ -11,7 +11,7 @@ from typing import Dict, Optional, Tuple
 import torch
 from torch import nn
 
-from ccpp_planner.dqn.observation import OBSERVATION_VERSIONS, ObservationSpec
+from ccpp_planner.dqn.observation import ObservationSpec, SUPPORTED_VERSIONS
 from ccpp_planner.game.grid import ACTIONS
 
 
@@ -57,10 +57,10 @@ def load_policy(path: Path) -> Tuple[torch.jit.ScriptModule, ObservationSpec, Di
         spec = ObservationSpec(**sidecar['observation'])
     except (KeyError, TypeError) as error:
         raise PolicyFileError(f'{sidecar_file}: bad observation spec ({error})')
-    current = OBSERVATION_VERSIONS.get(spec.preset)
-    if current is None or spec.version != current:
+    readable = SUPPORTED_VERSIONS.get(spec.preset, ())
+    if spec.version not in readable:
         raise PolicyFileError(f'{sidecar_file}: observation {spec.preset} v{spec.version} is not '
-                              f'what this code builds (v{current})')
+                              f'one this code builds (v{", v".join(map(str, readable))})')
     try:
         module = torch.jit.load(str(path), map_location='cpu').eval()
     except Exception as error:  # torch raises RuntimeError or its own internal errors

@@ -1,0 +1,227 @@
+"""ccpp-train-scale: the multi-scale (ccpp v3) network, by DAgger over areas of mixed size.
+
+    ccpp-train-scale --run-name scale --rounds 6 --games 48 --jobs 2
+
+Round 0 lets `warnsdorff-bt` drive (the network knows nothing yet); every later round lets the
+network drive with its safety layer, with a little noise. In every state the teacher scores the
+four moves: `privileged-rollout` (ccpp_learning.teachers.RolloutTeacher) plays warnsdorff-bt to
+the end of the game on the *true* map after each move, so it knows the cost of a pocket left
+behind; no robot could run it. The labels of all rounds are kept and the network is trained on
+them with DQfD's large-margin loss against the set of best moves (ccpp_learning.dagger).
+
+Maps of each round are fresh draws of the families in `--families` (seeds from 1000 up, never
+the benchmark's held-out seeds 7 and 11). Each round saves labels-K.npz and network-K.pt and
+appends a line to rounds.csv with a held-out evaluation (garden 32 x 32, seed 500), so a run
+resumes after its last finished round and the best round is exported as policy.pt.
+"""
+
+import argparse
+import csv
+from dataclasses import asdict, dataclass
+from pathlib import Path
+import sys
+import tempfile
+import time
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from ccpp_learning.dagger import agreement, fine_tune, Labels, load_labels, save_labels
+from ccpp_learning.fanout import FanOut
+from ccpp_learning.teachers import RolloutTeacher
+from ccpp_planner.dqn.networks import make_network
+from ccpp_planner.dqn.observation import MultiScaleObservation
+from ccpp_planner.dqn.policy_file import export_policy
+from ccpp_planner.game.coverage_game import CoverageGames
+from ccpp_planner.game.maps import Episode, parse_map_spec
+from ccpp_planner.game.search import blocked_moves
+from ccpp_planner.policies.play import play_episode, play_games
+from ccpp_planner.policies.registry import make_policy
+
+DEFAULT_FAMILIES = 'thesis:10,garden:16,garden:24,garden:32,field:24,field:32,rooms:24,rooms:32'
+
+
+@dataclass
+class ScaleConfig:
+    """One run of ccpp-train-scale."""
+
+    run_name: str = 'scale'
+    rounds: int = 6
+    games: int = 48
+    'Games labelled each round, spread evenly over the families.'
+    families: str = DEFAULT_FAMILIES
+    'KIND:SIZE list of the map families labelled.'
+    explore: float = 0.05
+    epochs: int = 8
+    learning_rate: float = 3e-4
+    margin: float = 0.2
+    jobs: int = 1
+    ray: str = ''
+    'Label over Ray: auto, local or a cluster address (ccpp_learning.fanout); empty: the pool.'
+    eval_maps: int = 10
+    seed: int = 1
+
+
+def round_episodes(config: ScaleConfig, round_index: int) -> List[Episode]:
+    """Return the fresh games of round `round_index`: families in turn, seeds from 1000 up."""
+    families = [f.split(':') for f in config.families.split(',') if f.strip()]
+    episodes: List[Episode] = []
+    per_family = int(np.ceil(config.games / len(families)))
+    for number, (kind, size) in enumerate(families):
+        seed = 1000 + 100 * round_index + number
+        episodes.extend(parse_map_spec(f'{kind}:{per_family}:{seed}:{size}'))
+    return episodes[:config.games] if len(episodes) > config.games else episodes
+
+
+def label_share(model: Optional[str], episodes: Sequence[Episode], explore: float,
+                seeds: Sequence[int]) -> Labels:
+    """Play `episodes` and label every state with the privileged teacher's move scores.
+
+    The driver is dqn+safety of `model`, or warnsdorff-bt when `model` is None.
+    """
+    torch.set_num_threads(1)
+    observation = MultiScaleObservation()
+    planes_out: List[np.ndarray] = []
+    features_out: List[np.ndarray] = []
+    scores_out: List[np.ndarray] = []
+    for episode, seed in zip(episodes, seeds):
+        rng = np.random.default_rng(seed)
+        driver = (make_policy('dqn+safety', model=Path(model)) if model
+                  else make_policy('warnsdorff-bt'))
+        teacher = RolloutTeacher(episode.obstacles)
+        rows, cols = episode.obstacles.shape
+        game = CoverageGames(1, rows, cols)
+        game.reset_game(0, episode.obstacles, episode.start, episode.budget)
+        driver.reset(game.known[0], tuple(int(v) for v in game.robot[0]), episode.budget)
+        observation.reset([0])
+
+        def decide(live: np.ndarray) -> np.ndarray:
+            known, left = game.known[0], int(game.budget_left[0])
+            robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
+            planes, features = observation.build(known[None], game.robot[:1].copy(),
+                                                 np.array([left]))
+            planes_out.append(planes[0])
+            features_out.append(features[0])
+            scores_out.append(teacher.move_scores(known, robot, left).astype(np.float32))
+            action = driver.act(known, robot, left)
+            if rng.random() < explore:
+                allowed = np.flatnonzero(~blocked_moves(known, robot))
+                if len(allowed):
+                    action = int(rng.choice(allowed))
+                    driver.moved(action)
+            return np.array([action])
+        play_games(game, decide)
+    return np.stack(planes_out), np.stack(features_out), np.stack(scores_out)
+
+
+def label_round(model: Optional[Path], episodes: List[Episode], explore: float, jobs: int,
+                seed: int, ray: Optional[str] = None) -> Labels:
+    """Label `episodes`, split over `jobs` processes; the same set of labels for any split."""
+    seeds = [seed * 100_003 + index for index in range(len(episodes))]
+    # Interleaved shares: the large maps are spread over the processes.
+    shares = [(str(model) if model else None, episodes[j::jobs], explore, seeds[j::jobs])
+              for j in range(jobs) if episodes[j::jobs]]
+    fanout = FanOut(len(shares) if len(shares) > 1 else 1, ray)
+    try:
+        parts = fanout.run(label_share, shares)
+    finally:
+        fanout.close()
+    return tuple(np.concatenate([part[i] for part in parts]) for i in range(3))  # type: ignore
+
+
+def evaluate(model: Path, episodes: Sequence[Episode]) -> Tuple[float, float, float]:
+    """Return (dqn+safety moves per cell, network-alone coverage, dqn+safety coverage)."""
+    safe = [play_episode(make_policy('dqn+safety', model=model), e) for e in episodes]
+    alone = [play_episode(make_policy('dqn', model=model), e) for e in episodes]
+    full = [r.moves / max(r.reachable - 1, 1) for r in safe if r.complete]
+    return (float(np.mean(full)) if full else float('nan'),
+            float(np.mean([r.coverage for r in alone])),
+            float(np.mean([r.coverage for r in safe])))
+
+
+def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
+    """Run (or resume) the rounds; return the exported best policy."""
+    run_dir = runs / config.run_name
+    run_dir.mkdir(parents=True, exist_ok=True)
+    torch.manual_seed(config.seed)
+    torch.set_num_threads(1)
+    spec = MultiScaleObservation().spec
+    network = make_network(spec)
+    held_out = list(parse_map_spec(f'garden:{config.eval_maps}:500:32'))
+    log_path = run_dir / 'rounds.csv'
+    done = sorted(int(p.stem.split('-')[1]) for p in run_dir.glob('network-*.pt'))
+    labels: List[Labels] = []
+    for index in done:
+        labels.append(load_labels(run_dir / f'labels-{index}.npz'))
+    if done:
+        network.load_state_dict(torch.load(run_dir / f'network-{done[-1]}.pt'))
+        print(f'resuming after round {done[-1]}')
+    start = done[-1] + 1 if done else 0
+    for round_index in tqdm(range(start, config.rounds), desc='rounds', initial=start,
+                            total=config.rounds):
+        began = time.time()
+        episodes = round_episodes(config, round_index)
+        with tempfile.TemporaryDirectory() as folder:
+            model = None
+            if round_index > 0:
+                model = export_policy(network, spec, Path(folder) / 'student.pt')
+            new = label_round(model, episodes, config.explore if model else 0.0, config.jobs,
+                              config.seed + round_index, config.ray or None)
+        save_labels(run_dir / f'labels-{round_index}.npz', new)
+        labels.append(new)
+        every = tuple(np.concatenate([part[i] for part in labels]) for i in range(3))
+        losses = fine_tune(network, every, config.epochs, config.learning_rate, config.margin,
+                           seed=config.seed + round_index)
+        torch.save(network.state_dict(), run_dir / f'network-{round_index}.pt')
+        exported = export_policy(network, spec, run_dir / f'policy-{round_index}.pt',
+                                 {'trained_by': 'ccpp-train-scale', 'round': round_index,
+                                  'config': asdict(config)})
+        moves, alone, safe = evaluate(exported, held_out)
+        row = {'round': round_index, 'labels': len(every[2]), 'new_labels': len(new[2]),
+               'agreement': round(agreement(network, new), 4), 'loss': round(losses[-1], 5),
+               'eval_moves_per_cell': round(moves, 4), 'eval_alone_coverage': round(alone, 4),
+               'eval_safe_coverage': round(safe, 4), 'seconds': round(time.time() - began, 1)}
+        first = not log_path.exists()
+        with open(log_path, 'a', newline='') as stream:
+            writer = csv.DictWriter(stream, fieldnames=list(row))
+            if first:
+                writer.writeheader()
+            writer.writerow(row)
+        tqdm.write(str(row))
+    return export_best(run_dir, spec)
+
+
+def export_best(run_dir: Path, spec) -> Path:
+    """Copy the best round to policy.pt: most held-out coverage, then fewest moves per cell."""
+    with open(run_dir / 'rounds.csv') as stream:
+        rows = list(csv.DictReader(stream))
+
+    def rank(row):
+        moves = float(row['eval_moves_per_cell'])
+        return (-float(row['eval_safe_coverage']), moves if moves == moves else float('inf'))
+    best = min(rows, key=rank)
+    network = make_network(spec)
+    network.load_state_dict(torch.load(run_dir / f'network-{best["round"]}.pt'))
+    path = export_policy(network, spec, run_dir / 'policy.pt',
+                         {'trained_by': 'ccpp-train-scale', 'round': int(best['round'])})
+    print(f'best round {best["round"]}: {best["eval_moves_per_cell"]} moves per cell on the '
+          f'held-out gardens; exported {path}')
+    return path
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    parser = argparse.ArgumentParser(prog='ccpp-train-scale', description=__doc__.split('\n')[0])
+    defaults = ScaleConfig()
+    for name, value in asdict(defaults).items():
+        parser.add_argument('--' + name.replace('_', '-'), type=type(value), default=value)
+    parser.add_argument('--runs', type=Path, default=Path('runs'))
+    args = vars(parser.parse_args(argv))
+    runs = args.pop('runs')
+    train_scale(ScaleConfig(**args), runs)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

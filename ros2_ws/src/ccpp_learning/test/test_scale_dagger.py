@@ -1,0 +1,36 @@
+"""ccpp-train-scale: DAgger rounds of the multi-scale network, checkpointed and resumable."""
+
+import csv
+
+import numpy as np
+
+from ccpp_learning.scale_dagger import label_round, main, round_episodes, ScaleConfig
+from ccpp_planner.dqn.policy_file import load_policy
+
+
+def test_each_round_draws_fresh_maps_of_every_family_away_from_the_held_out_seeds():
+    config = ScaleConfig(games=6, families='thesis:10,garden:16,rooms:20')
+    first, second = round_episodes(config, 0), round_episodes(config, 1)
+    assert [e.obstacles.shape for e in first] == [(10, 10)] * 2 + [(16, 16)] * 2 + [(20, 20)] * 2
+    assert not any((a.obstacles == b.obstacles).all() for a, b in zip(first, second))
+    assert all(int(e.map_id.split('-')[1]) >= 1000 for e in first + second)
+
+
+def test_the_teacher_never_names_a_blocked_move_best():
+    episodes = round_episodes(ScaleConfig(games=2, families='garden:12'), 0)
+    planes, features, scores = label_round(None, episodes, 0.0, 1, 0)
+    assert planes.dtype == np.uint8 and planes.shape[1:] == (20, 11, 11)
+    assert len(planes) == len(features) == len(scores) > 50
+    assert (~np.isnan(scores)).any(axis=1).all()  # every state has a legal move
+
+
+def test_a_run_resumes_after_its_last_round_and_exports_a_loadable_policy(tmp_path):
+    common = ['--run-name', 'tiny', '--games', '2', '--families', 'thesis:10',
+              '--eval-maps', '1', '--epochs', '2', '--runs', str(tmp_path)]
+    assert main(common + ['--rounds', '1']) == 0
+    assert main(common + ['--rounds', '2']) == 0
+    with open(tmp_path / 'tiny' / 'rounds.csv') as stream:
+        rounds = [int(row['round']) for row in csv.DictReader(stream)]
+    assert rounds == [0, 1]
+    _, spec, sidecar = load_policy(tmp_path / 'tiny' / 'policy.pt')
+    assert spec.version == 3 and sidecar['trained_by'] == 'ccpp-train-scale'
