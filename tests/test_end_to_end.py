@@ -8,7 +8,7 @@ import time
 
 from ccpp_msgs.msg import CoverageStatus
 from ccpp_msgs.srv import DropObstacle
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import OccupancyGrid, Odometry
 import numpy as np
 import pytest
@@ -236,3 +236,30 @@ def test_a_box_the_camera_cannot_see_is_pushed_against_for_no_longer_than_the_st
         codes = stop_nodes(nodes)
     assert codes['planner_node'] == 0, (tmp_path / 'planner_node.log').read_text()[-2000:]
     assert 'stalled' in (tmp_path / 'planner_node.log').read_text()
+
+
+@pytest.mark.slow
+def test_with_stamped_cmd_vel_the_planner_sends_twist_stamped_and_the_sim_follows_it(
+        ros_multiprocess, tmp_path):
+    config = {'sim_node': {'world': str(WORLD)}, 'perception_node': {},
+              'planner_node': dict(PLANNER, enable_stamped_cmd_vel=True)}
+    nodes = start_nodes(config, tmp_path, dict(os.environ))
+    try:
+        observer = ros_multiprocess.node('observer')
+        commands, positions = [], []
+        observer.create_subscription(TwistStamped, 'cmd_vel', commands.append, 10)
+        observer.create_subscription(Odometry, '/odom', lambda m: positions.append(
+            (m.pose.pose.position.x, m.pose.pose.position.y)), 50)
+
+        def travelled():
+            return max((math.dist(p, positions[0]) for p in positions), default=0.0)
+        # The sim drives only on commands it follows: the robot travels two cells.
+        assert ros_multiprocess.spin_until(lambda: travelled() >= 1.0, 120.0), \
+            (tmp_path / 'sim_node.log').read_text()[-2000:]
+        assert commands and all(c.header.frame_id == 'base_link' for c in commands)
+        assert any(c.twist.linear.x > 0.0 for c in commands)
+        assert all(c.header.stamp.sec > 0 for c in commands)
+    finally:
+        codes = stop_nodes(nodes)
+    assert codes['planner_node'] == 0
+    assert 'cmd_vel: following TwistStamped' in (tmp_path / 'sim_node.log').read_text()

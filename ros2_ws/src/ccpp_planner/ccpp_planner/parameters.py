@@ -42,8 +42,11 @@ class PlannerParameters:
     odom_topic: str = parameter('/odom', 'nav_msgs/Odometry input topic', read_only=True)
     prior_map_topic: str = parameter('', 'optional OccupancyGrid bounding the area; empty: none',
                                      read_only=True)
-    cmd_vel_topic: str = parameter('cmd_vel', 'geometry_msgs/Twist output topic',
-                                   read_only=True)
+    cmd_vel_topic: str = parameter('cmd_vel', 'velocity command output topic', read_only=True)
+    enable_stamped_cmd_vel: bool = parameter(
+        False, "publish geometry_msgs/TwistStamped (frame base_frame) instead of Twist: nav2's "
+        "name and its Jazzy default; ros2_control's diff_drive_controller on Jazzy takes "
+        'TwistStamped, so set it true there', read_only=True)
     control_rate: float = parameter(20.0, 'Twist rate while covering (Hz)', 1.0, 200.0,
                                     read_only=True)
     status_rate: float = parameter(2.0, 'CoverageStatus, map and path rate (Hz)', 0.1, 50.0,

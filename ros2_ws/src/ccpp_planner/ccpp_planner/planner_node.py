@@ -14,7 +14,7 @@ from typing import Optional, Set
 from ccpp_msgs.msg import CoverageStatus
 from ccpp_msgs.srv import PauseCoverage, ResetCoverage, StartCoverage
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, Twist
+from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
 from nav_msgs.msg import OccupancyGrid, Odometry, Path as PathMessage
 import numpy as np
 from rclpy.node import Node
@@ -120,7 +120,8 @@ class PlannerNode(Node):
         self.last_save = self.now()
         apply_parameter_changes(self, PlannerParameters, lambda: self.params, self.apply)
 
-        self.cmd_publisher = self.create_publisher(Twist, p.cmd_vel_topic, COMMANDS)
+        self.cmd_publisher = self.create_publisher(
+            TwistStamped if p.enable_stamped_cmd_vel else Twist, p.cmd_vel_topic, COMMANDS)
         self.status_publisher = self.create_publisher(CoverageStatus, 'coverage_status', LATCHED)
         self.map_publisher = self.create_publisher(OccupancyGrid, 'coverage_map', LATCHED)
         self.path_publisher = self.create_publisher(PathMessage, 'coverage_path', LATCHED)
@@ -239,7 +240,13 @@ class PlannerNode(Node):
     def publish_velocity(self, velocity: Velocity) -> None:
         twist = Twist()
         twist.linear.x, twist.angular.z = velocity.linear, velocity.angular
-        self.cmd_publisher.publish(twist)
+        if self.params.enable_stamped_cmd_vel:
+            stamped = TwistStamped(twist=twist)
+            stamped.header.stamp = self.get_clock().now().to_msg()
+            stamped.header.frame_id = self.params.base_frame
+            self.cmd_publisher.publish(stamped)
+        else:
+            self.cmd_publisher.publish(twist)
 
     def control(self) -> None:
         decision = self.run.control(self.now())

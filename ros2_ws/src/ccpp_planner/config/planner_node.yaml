@@ -17,7 +17,8 @@ planner_node:
     grid_topic: perception/occupancy_grid  # perception grid input topic
     odom_topic: /odom  # nav_msgs/Odometry input topic
     prior_map_topic: ''  # optional OccupancyGrid bounding the area; empty: none
-    cmd_vel_topic: cmd_vel  # geometry_msgs/Twist output topic
+    cmd_vel_topic: cmd_vel  # velocity command output topic
+    enable_stamped_cmd_vel: false  # publish geometry_msgs/TwistStamped (frame base_frame) instead of Twist: nav2's name and its Jazzy default; ros2_control's diff_drive_controller on Jazzy takes TwistStamped, so set it true there
     control_rate: 20.0  # Twist rate while covering (Hz)
     status_rate: 2.0  # CoverageStatus, map and path rate (Hz)
     odom_timeout: 0.5  # odometry older than this stops the robot (s)

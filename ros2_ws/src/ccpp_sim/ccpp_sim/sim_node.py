@@ -12,7 +12,7 @@ from typing import Set
 
 from builtin_interfaces.msg import Time
 from ccpp_msgs.srv import DropObstacle
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.node import Node
@@ -53,7 +53,11 @@ class SimNode(Node):
         self.odom_publisher = self.create_publisher(Odometry, '/odom', 50)
         self.cloud_publisher = self.create_publisher(PointCloud2, p.cloud_topic,
                                                      qos_profile_sensor_data)
-        self.create_subscription(Twist, 'cmd_vel', self.on_command, 10)
+        # cmd_vel as Twist or TwistStamped, whichever the publishers on it send (see follow_cmd_vel).
+        self.command_type = Twist
+        self.command_subscription = self.create_subscription(Twist, 'cmd_vel', self.on_command,
+                                                             10)
+        self.create_timer(0.2, self.follow_cmd_vel)
         self.create_service(DropObstacle, 'sim/drop_obstacle', self.on_drop)
         apply_parameter_changes(self, SimParameters, lambda: self.params, self.apply)
         self.create_timer(1.0 / p.physics_rate, self.physics)
@@ -67,7 +71,24 @@ class SimNode(Node):
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def on_command(self, twist: Twist) -> None:
+    def follow_cmd_vel(self) -> None:
+        """Subscribe to cmd_vel with the type its publishers use: Twist or TwistStamped."""
+        name = self.resolve_topic_name('cmd_vel')
+        types = {t for info in self.get_publishers_info_by_topic(name) for t in [info.topic_type]}
+        wanted = (TwistStamped if types == {'geometry_msgs/msg/TwistStamped'} else
+                  Twist if types == {'geometry_msgs/msg/Twist'} else self.command_type)
+        if len(types) > 1:
+            self.get_logger().warning(f'{name} has publishers of {sorted(types)}; following '
+                                      f'{self.command_type.__name__}', throttle_duration_sec=5.0)
+        if wanted is not self.command_type:
+            self.destroy_subscription(self.command_subscription)
+            self.command_type = wanted
+            self.command_subscription = self.create_subscription(wanted, 'cmd_vel',
+                                                                 self.on_command, 10)
+            self.get_logger().info(f'cmd_vel: following {wanted.__name__}')
+
+    def on_command(self, message) -> None:
+        twist = message.twist if isinstance(message, TwistStamped) else message
         self.command = (twist.linear.x, twist.angular.z)
         self.last_command = self.now()
 
