@@ -53,7 +53,7 @@ class SimNode(Node):
         self.odom_publisher = self.create_publisher(Odometry, '/odom', 50)
         self.cloud_publisher = self.create_publisher(PointCloud2, p.cloud_topic,
                                                      qos_profile_sensor_data)
-        # cmd_vel as Twist or TwistStamped, whichever the publishers on it send (see follow_cmd_vel).
+        # cmd_vel as Twist or TwistStamped, whichever its publishers send (see follow_cmd_vel).
         self.command_type = Twist
         self.command_subscription = self.create_subscription(Twist, 'cmd_vel', self.on_command,
                                                              10)
