@@ -40,8 +40,15 @@ class PlannerParameters:
     grid_topic: str = parameter('perception/occupancy_grid', 'perception grid input topic',
                                 read_only=True)
     odom_topic: str = parameter('/odom', 'nav_msgs/Odometry input topic', read_only=True)
-    prior_map_topic: str = parameter('', 'optional OccupancyGrid bounding the area; empty: none',
-                                     read_only=True)
+    prior_map_topic: str = parameter('', 'optional OccupancyGrid (map_frame, latched) bounding '
+                                     'the area: a cell any part of which is not free (0) on it '
+                                     'is outside; empty: none', read_only=True)
+    keepout_mask_topic: str = parameter('', "optional keep-out mask, nav2's keepout filter "
+                                        'convention: an OccupancyGrid (map_frame, latched) whose '
+                                        'cells > 0 are forbidden; empty: none', read_only=True)
+    keepout_zones: str = parameter('', 'keep-out polygons in map_frame metres, as YAML: '
+                                   '[[[x, y], [x, y], [x, y]], ...]; a cell any part of which '
+                                   'is in one is never entered nor counted', read_only=True)
     cmd_vel_topic: str = parameter('cmd_vel', 'velocity command output topic', read_only=True)
     enable_stamped_cmd_vel: bool = parameter(
         False, "publish geometry_msgs/TwistStamped (frame base_frame) instead of Twist: nav2's "

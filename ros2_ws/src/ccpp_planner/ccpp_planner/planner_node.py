@@ -31,13 +31,15 @@ from ccpp_planner.policies.registry import make_policy, POLICIES, takes_model
 from ccpp_planner.runtime.coverage_map import CoverageMap, Pose2D
 from ccpp_planner.runtime.coverage_run import CoverageRun, RunLimits, RunState, STOP, Velocity
 from ccpp_planner.runtime.grid_cdr import GridView, read_occupancy_grid
-from ccpp_planner.runtime.inputs import (grid_problem, InputLimits, odometry_problem, Problem,
-                                         Rejections)
+from ccpp_planner.runtime.inputs import (grid_problem, grid_yaw, InputLimits,
+                                         KeepoutZonesError, odometry_problem,
+                                         parse_keepout_zones, Problem, Rejections)
 from ccpp_planner.runtime.motion import MotionLimits
 from ccpp_planner.runtime.pose_history import PoseHistory
 
 # OccupancyGrid values of the published coverage map.
 MAP_VALUES = {UNKNOWN: -1, FREE: 0, OBSTACLE: 100, VISITED: 30}
+KEEPOUT_VALUE = 99  # keep-out cells in coverage_map: blocked, told apart from obstacles (100)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 COMMANDS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -133,6 +135,14 @@ class PlannerNode(Node):
         if p.prior_map_topic:
             self.create_subscription(OccupancyGrid, p.prior_map_topic, self.on_prior_map, LATCHED,
                                      raw=True)
+        # Keep-out zones: the polygons of the parameters file and nav2's keepout mask, together.
+        self.keepout_polygons = coverage_map.forbidden_by_polygons(
+            parse_keepout_zones(p.keepout_zones))
+        self.keepout_mask = np.zeros_like(self.keepout_polygons)
+        self.run.keep_out(self.keepout_polygons)
+        if p.keepout_mask_topic:
+            self.create_subscription(OccupancyGrid, p.keepout_mask_topic, self.on_keepout_mask,
+                                     LATCHED, raw=True)
         self.create_service(StartCoverage, 'start_coverage', self.on_start)
         self.create_service(PauseCoverage, 'pause_coverage', self.on_pause)
         self.create_service(ResetCoverage, 'reset_coverage', self.on_reset)
@@ -209,11 +219,28 @@ class PlannerNode(Node):
     def on_prior_map(self, raw: bytes) -> None:
         # A latched map is old by nature: its stamp is not checked.
         grid = self.grid_cells(raw, 'prior map', replace(
-            self.input_limits, base_frame=self.params.map_frame, max_stamp_skew=float('inf')))
+            self.input_limits, base_frame=self.params.map_frame, max_stamp_skew=float('inf'),
+            yaw_allowed=True))
         if grid is None:
             return
         cells = np.frombuffer(grid.data, dtype=np.int8).reshape(grid.height, grid.width)
-        self.run.bound_by_prior(cells, grid.resolution, grid.origin[:2])
+        self.run.bound_by_prior(cells, grid.resolution, grid.origin[:2],
+                                grid_yaw(grid.orientation))
+        self.get_logger().info(f'prior map: {int((~self.run.map.prior_outside).sum())} cells '
+                               'inside the area')
+
+    def on_keepout_mask(self, raw: bytes) -> None:
+        grid = self.grid_cells(raw, 'keep-out mask', replace(
+            self.input_limits, base_frame=self.params.map_frame, max_stamp_skew=float('inf'),
+            yaw_allowed=True))
+        if grid is None:
+            return
+        cells = np.frombuffer(grid.data, dtype=np.int8).reshape(grid.height, grid.width)
+        self.keepout_mask = self.run.map.forbidden_by_mask(
+            cells, grid.resolution, grid.origin[:2], grid_yaw(grid.orientation))
+        self.run.keep_out(self.keepout_polygons | self.keepout_mask)
+        self.get_logger().info(f'keep-out mask: {int(self.keepout_mask.sum())} cells forbidden')
+        self.publish_outputs()
 
     # Services ------------------------------------------------------------------------------
     def on_start(self, request, response):
@@ -293,7 +320,9 @@ class PlannerNode(Node):
         lookup = np.full(256, -1, dtype=np.int8)
         for state, value in MAP_VALUES.items():
             lookup[state] = value
-        grid.data = to_occupancy_rows(lookup[m.states]).ravel().tolist()
+        values = lookup[m.states]
+        values[m.keepout] = KEEPOUT_VALUE
+        grid.data = to_occupancy_rows(values).ravel().tolist()
         return grid
 
     def path_message(self, stamp) -> PathMessage:
@@ -349,7 +378,8 @@ class PolicyChoiceError(ValueError):
 
 def main(args=None) -> None:
     # planner_node handles SIGINT itself, so that destroy_node still sends the zero Twist.
-    run_node(PlannerNode, 'planner_node', args, fatal_errors=(PolicyFileError, PolicyChoiceError),
+    run_node(PlannerNode, 'planner_node', args,
+             fatal_errors=(PolicyFileError, PolicyChoiceError, KeepoutZonesError),
              own_sigint=True)
 
 

@@ -16,7 +16,9 @@ planner_node:
     map_frame: odom  # frame of the coverage map and path (REP-105)
     grid_topic: perception/occupancy_grid  # perception grid input topic
     odom_topic: /odom  # nav_msgs/Odometry input topic
-    prior_map_topic: ''  # optional OccupancyGrid bounding the area; empty: none
+    prior_map_topic: ''  # optional OccupancyGrid (map_frame, latched) bounding the area: a cell any part of which is not free (0) on it is outside; empty: none
+    keepout_mask_topic: ''  # optional keep-out mask, nav2's keepout filter convention: an OccupancyGrid (map_frame, latched) whose cells > 0 are forbidden; empty: none
+    keepout_zones: ''  # keep-out polygons in map_frame metres, as YAML: [[[x, y], [x, y], [x, y]], ...]; a cell any part of which is in one is never entered nor counted
     cmd_vel_topic: cmd_vel  # velocity command output topic
     enable_stamped_cmd_vel: false  # publish geometry_msgs/TwistStamped (frame base_frame) instead of Twist: nav2's name and its Jazzy default; ros2_control's diff_drive_controller on Jazzy takes TwistStamped, so set it true there
     control_rate: 20.0  # Twist rate while covering (Hz)

@@ -89,6 +89,41 @@ def test_every_kind_of_planner_covers_a_small_grid_world_without_entering_an_obs
     assert not any(obstacles[cell] for cell in node.run.counters.path)
 
 
+@pytest.mark.slow
+def test_keep_out_zones_of_the_parameters_and_of_a_mask_are_never_entered_nor_owed(ros):
+    from nav_msgs.msg import OccupancyGrid
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    obstacles = np.zeros((6, 6), dtype=bool)
+    world = GridWorld(ros, obstacles, start=(0, 0))
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    mask = OccupancyGrid()
+    mask.header.frame_id = 'odom'
+    mask.info.resolution, mask.info.width, mask.info.height = 0.25, 12, 12  # finer than cells
+    mask.info.origin.orientation.w = 1.0
+    cells = np.zeros((12, 12), dtype=np.int8)
+    cells[1, 9] = 100  # x 2.25..2.5, y 0.25..0.5: coverage cell (5, 4), odom row 0 at +y
+    mask.data = cells.ravel().tolist()
+    publisher = ros.node('mask_server').create_publisher(OccupancyGrid, 'keepout_mask', latched)
+    publisher.publish(mask)
+    # x 1.1..1.4, y 1.1..1.4: coverage cell (3, 2).
+    node = planner(ros, autostart=True, keepout_zones='[[[1.1, 1.1], [1.4, 1.1], [1.4, 1.4], '
+                   '[1.1, 1.4]]]', keepout_mask_topic='keepout_mask')
+    maps = []
+    ros.node('map_listener').create_subscription(OccupancyGrid, 'coverage_map', maps.append,
+                                                 latched)
+    assert run(ros, world, node, until=lambda: node.run.state == RunState.DONE,
+               limit=90.0), node.run.reason
+    assert node.run.reason == 'complete'
+    forbidden = {(3, 2), (5, 4)}
+    assert set(zip(*np.nonzero(node.run.map.keepout))) == forbidden
+    assert not forbidden & world.cells_entered
+    counts = node.run.map.counts(node.run.robot)
+    assert counts['covered_cells'] == 34 == counts['reachable_known_cells']
+    ros.spin_until(lambda: maps and maps[-1].data.count(99) == 2, 5.0)
+    assert maps[-1].data.count(99) == 2  # drawn apart from obstacles (100)
+
+
 def test_an_unknown_policy_stops_the_node_naming_the_planners_it_runs(ros):
     with pytest.raises(PolicyChoiceError) as error:
         planner(ros, policy='offline')  # the benchmark's reference needs the true map

@@ -87,6 +87,8 @@ def write_report(out: Path, world: SimWorld, state_file: Path, statuses: list, b
     image[states == VISITED] = (0.70, 0.90, 0.70)
     image[states == OBSTACLE] = (0.85, 0.35, 0.30)
     image[world.obstacles & (states != OBSTACLE)] = (0.2, 0.2, 0.2)
+    if 'keepout' in saved.files:  # keep-out zones: hatched purple, neither obstacle nor owed
+        image[saved['keepout']] = (0.62, 0.45, 0.80)
     c = world.cell_size
     # Row 0 is the +y edge (ccpp_planner.game.grid): drawn on top, y grows upwards.
     rows = states.shape[0]

@@ -13,7 +13,7 @@ OccupancyGrid. The game's `up` is +y here too.
 
 from dataclasses import dataclass
 import math
-from typing import Optional, Tuple
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -66,6 +66,9 @@ class CoverageMap:
         self.free_streak = np.zeros((rows, cols), dtype=np.int32)
         self.hit_streak = np.zeros((rows, cols), dtype=np.int32)
         self.outside = np.zeros((rows, cols), dtype=bool)
+        'Cells that are obstacles for good: off the prior map or in a keep-out zone.'
+        self.prior_outside = np.zeros((rows, cols), dtype=bool)
+        self.keepout = np.zeros((rows, cols), dtype=bool)
 
     def cell_of(self, x: float, y: float) -> Optional[Cell]:
         """Return the cell holding odom point (x, y), or None outside the area."""
@@ -88,24 +91,116 @@ class CoverageMap:
 
     def bound_by(self, allowed: np.ndarray) -> None:
         """Mark cells outside a prior area (False in `allowed`) as obstacles for good."""
-        self.outside = ~np.asarray(allowed, dtype=bool)
-        self.states[self.outside] = OBSTACLE
+        self.prior_outside = ~np.asarray(allowed, dtype=bool)
+        self._update_outside()
+
+    def set_keepout(self, forbidden: np.ndarray) -> None:
+        """Forbid the cells True in `forbidden` (keep-out zones): obstacles while they last.
+
+        They are never entered and never count as uncovered. Cells a new mask no longer forbids
+        become unknown again, for perception to see.
+        """
+        self.keepout = np.asarray(forbidden, dtype=bool).copy()
+        self._update_outside()
+
+    def _update_outside(self) -> None:
+        outside = self.prior_outside | self.keepout
+        released = self.outside & ~outside & (self.states == OBSTACLE)
+        self.states[released] = UNKNOWN
+        self.outside = outside
+        self.states[outside] = OBSTACLE
+
+    def _sample_offsets(self) -> np.ndarray:
+        """Return 3 x 3 points of a unit square: corners (pulled in a hair), edges, centre."""
+        ticks = np.array([1e-6, 0.5, 1.0 - 1e-6])
+        return np.stack(np.meshgrid(ticks, ticks), -1).reshape(-1, 2)
+
+    def touched_by(self, marked: np.ndarray, resolution: float, origin: Tuple[float, float],
+                   yaw: float = 0.0) -> Tuple[np.ndarray, np.ndarray]:
+        """Return (touched, covered) cells: touched by a True cell of `marked`, wholly on the grid.
+
+        A cell is touched when any part of a True cell of `marked` overlaps it. `marked` is a
+        grid in OccupancyGrid row order (row 0 along its lowest y), with its corner cell's
+        corner at `origin` in the map frame and rotated by `yaw`. The any-part rule
+        is checked both ways, at 3 x 3 points a cell: points of each marked cell land in the
+        cells they touch (exact when the grid is the finer), and points of each coverage cell
+        look up the grid cells under them (exact when the coverage cells are the finer).
+        """
+        marked = np.asarray(marked, dtype=bool)
+        height, width = marked.shape
+        cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
+        offsets = self._sample_offsets()
+        touched = np.zeros((self.rows, self.cols), dtype=bool)
+        # Grid cells -> coverage cells.
+        i, j = np.nonzero(marked)
+        if len(i):
+            u = (j[:, None] + offsets[None, :, 0]) * resolution
+            v = (i[:, None] + offsets[None, :, 1]) * resolution
+            x = origin[0] + cos_yaw * u - sin_yaw * v
+            y = origin[1] + sin_yaw * u + cos_yaw * v
+            cols = np.floor((x - self.origin_x) / self.cell_size).astype(np.int64)
+            rows = self.rows - 1 - np.floor((y - self.origin_y) / self.cell_size).astype(np.int64)
+            inside = (rows >= 0) & (rows < self.rows) & (cols >= 0) & (cols < self.cols)
+            touched[rows[inside], cols[inside]] = True
+        # Coverage cells -> grid cells.
+        cell_rows, cell_cols = np.indices((self.rows, self.cols))
+        x = self.origin_x + (cell_cols[..., None] + offsets[:, 0]) * self.cell_size
+        y = self.origin_y + (self.rows - 1 - cell_rows[..., None] + offsets[:, 1]) * self.cell_size
+        dx, dy = x - origin[0], y - origin[1]
+        gj = np.floor((cos_yaw * dx + sin_yaw * dy) / resolution).astype(np.int64)
+        gi = np.floor((-sin_yaw * dx + cos_yaw * dy) / resolution).astype(np.int64)
+        on_grid = (gi >= 0) & (gi < height) & (gj >= 0) & (gj < width)
+        hit = np.zeros(on_grid.shape, dtype=bool)
+        hit[on_grid] = marked[gi[on_grid], gj[on_grid]]
+        touched |= hit.any(axis=-1)
+        return touched, on_grid.all(axis=-1)
 
     def allowed_by_prior(self, prior: np.ndarray, resolution: float,
-                         origin: Tuple[float, float]) -> np.ndarray:
-        """Return which cells have their centre on a free cell (0) of a prior map.
+                         origin: Tuple[float, float], yaw: float = 0.0) -> np.ndarray:
+        """Return which cells lie wholly on free cells (0) of a prior map (the any-part rule).
 
-        `prior` is in OccupancyGrid row order (row 0 at the lowest y), unrotated, with its
-        lower-left corner at `origin` in odom.
+        A cell any part of which is on an occupied or unknown prior cell, or off the prior map,
+        is outside the area, as the map loader resamples map_server maps
+        (ccpp_planner.game.maps.resample_to_cells).
         """
-        x, y = self.centres()
-        i = np.floor((y - origin[1]) / resolution).astype(np.int64)
-        j = np.floor((x - origin[0]) / resolution).astype(np.int64)
-        height, width = prior.shape
-        inside = (i >= 0) & (i < height) & (j >= 0) & (j < width)
-        allowed = np.zeros((self.rows, self.cols), dtype=bool)
-        allowed[inside] = prior[i[inside], j[inside]] == 0
-        return allowed
+        touched, covered = self.touched_by(np.asarray(prior) != 0, resolution, origin, yaw)
+        return covered & ~touched
+
+    def forbidden_by_mask(self, mask: np.ndarray, resolution: float,
+                          origin: Tuple[float, float], yaw: float = 0.0) -> np.ndarray:
+        """Return which cells any part of a keep-out cell (> 0, nav2's keepout mask) overlaps."""
+        return self.touched_by(np.asarray(mask) > 0, resolution, origin, yaw)[0]
+
+    def forbidden_by_polygons(self, polygons: Sequence[Sequence[Sequence[float]]]) -> np.ndarray:
+        """Return which cells any part of a keep-out polygon ([[x, y], ...] in metres) overlaps.
+
+        Each polygon is drawn on a grid four times finer than the cells (even-odd rule at the
+        fine cells' centres), its vertices included, and that grid decides by the any-part rule.
+        """
+        forbidden = np.zeros((self.rows, self.cols), dtype=bool)
+        fine = self.cell_size / 4.0
+        for polygon in polygons:
+            vertices = np.asarray(polygon, dtype=float)
+            if vertices.ndim != 2 or vertices.shape[1] != 2 or len(vertices) < 3:
+                raise ValueError(f'a keep-out polygon needs 3 or more [x, y] points, got '
+                                 f'{np.asarray(polygon).tolist()}')
+            low = vertices.min(axis=0) - fine
+            high = vertices.max(axis=0) + fine
+            width, height = np.ceil((high - low) / fine).astype(int)
+            x = low[0] + (np.arange(width) + 0.5) * fine
+            y = low[1] + (np.arange(height) + 0.5) * fine
+            gx, gy = np.meshgrid(x, y)
+            inside = np.zeros(gx.shape, dtype=bool)
+            for (x0, y0), (x1, y1) in zip(vertices, np.roll(vertices, -1, axis=0)):
+                if y0 == y1:
+                    continue
+                crosses = (y0 <= gy) != (y1 <= gy)
+                inside ^= crosses & (gx < x0 + (gy - y0) * (x1 - x0) / (y1 - y0))
+            for vx, vy in vertices:  # a sliver thinner than the fine grid still counts
+                inside[min(int((vy - low[1]) / fine), height - 1),
+                       min(int((vx - low[0]) / fine), width - 1)] = True
+            forbidden |= self.touched_by(inside, fine, (low[0], low[1]))[0]
+        return forbidden
 
     def clear(self, keep_obstacles: bool) -> None:
         """Forget every cell's state (the obstacles too, unless `keep_obstacles`)."""
@@ -240,7 +335,7 @@ class CoverageMap:
     def to_state(self) -> dict:
         """Return what a restart needs, as arrays and numbers."""
         return {'states': self.states.copy(), 'free_streak': self.free_streak.copy(),
-                'outside': self.outside.copy(),
+                'outside': self.outside.copy(), 'keepout': self.keepout.copy(),
                 'geometry': np.array([self.rows, self.cols, self.cell_size, self.origin_x,
                                       self.origin_y])}
 
@@ -253,3 +348,6 @@ class CoverageMap:
         self.states = np.asarray(state['states'], dtype=np.uint8).copy()
         self.free_streak = np.asarray(state['free_streak'], dtype=np.int32).copy()
         self.outside = np.asarray(state['outside'], dtype=bool).copy()
+        self.keepout = np.asarray(state.get('keepout', np.zeros_like(self.outside)),
+                                  dtype=bool).copy()
+        self.prior_outside = self.outside & ~self.keepout

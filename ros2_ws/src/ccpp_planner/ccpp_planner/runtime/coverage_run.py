@@ -158,9 +158,17 @@ class CoverageRun:
         self.last_perception = now
 
     def bound_by_prior(self, prior: np.ndarray, resolution: float,
-                       origin: Tuple[float, float]) -> None:
+                       origin: Tuple[float, float], yaw: float = 0.0) -> None:
         """Keep the run inside a prior map's free cells (OccupancyGrid row order, 0 = free)."""
-        self.map.bound_by(self.map.allowed_by_prior(prior, resolution, origin))
+        self.map.bound_by(self.map.allowed_by_prior(prior, resolution, origin, yaw))
+
+    def keep_out(self, forbidden: np.ndarray) -> None:
+        """Forbid the cells True in `forbidden` (keep-out zones) to every move from now on.
+
+        A forbidden cell is an obstacle to the run: a move in progress into one is stopped by the
+        next control step (the dynamic-obstacle stop), and the next decision takes the new map.
+        """
+        self.map.set_keepout(forbidden)
 
     # Requests ------------------------------------------------------------------------------
     def start(self, budget: int = 0) -> Tuple[bool, str]:

@@ -7,7 +7,7 @@ reason that names the count in /diagnostics, and a detail for the log that says 
 
 from dataclasses import dataclass
 import math
-from typing import Dict, NamedTuple, Optional, Sequence
+from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 
 class Problem(NamedTuple):
@@ -28,6 +28,8 @@ class InputLimits:
     max_grid_cells: int = 250_000
     max_stamp_skew: float = 1.0
     quaternion_tolerance: float = 0.01
+    yaw_allowed: bool = False
+    'Whether a grid may be rotated about z (map-frame inputs: the prior map, the keep-out mask).'
 
 
 def _finite(values: Sequence[float]) -> bool:
@@ -74,8 +76,13 @@ def grid_problem(frame_id: str, width: int, height: int, resolution: float, data
                        f'origin {tuple(origin)} / {tuple(origin_orientation)} '
                        'is not finite')
     x, y, z, w = origin_orientation
-    if abs(abs(w) - 1.0) > limits.quaternion_tolerance or max(abs(x), abs(y), abs(z)) > (
-            limits.quaternion_tolerance):
+    tolerance = limits.quaternion_tolerance
+    if limits.yaw_allowed:
+        if max(abs(x), abs(y)) > tolerance or abs(math.hypot(z, w) - 1.0) > tolerance:
+            return Problem(f'{kind}: rotated',
+                           f'origin orientation {tuple(origin_orientation)}: only a rotation '
+                           'about z (a yaw) is read')
+    elif abs(abs(w) - 1.0) > tolerance or max(abs(x), abs(y), abs(z)) > tolerance:
         return Problem(f'{kind}: rotated',
                        f'origin orientation {tuple(origin_orientation)}: only '
                        'unrotated grids (identity) are read')
@@ -117,3 +124,42 @@ class Rejections:
     def total(self) -> int:
         """Return how many messages were dropped in all."""
         return sum(self.counts.values())
+
+
+def grid_yaw(origin_orientation: Sequence[float]) -> float:
+    """Return the yaw (rad) of a grid origin's quaternion (x, y, z, w) rotated about z only."""
+    _, _, z, w = origin_orientation
+    return 2.0 * math.atan2(z, w)
+
+
+class KeepoutZonesError(ValueError):
+    """The keepout_zones parameter is not a list of polygons."""
+
+
+def parse_keepout_zones(text: str) -> List[List[Tuple[float, float]]]:
+    """Return the polygons of the keepout_zones parameter: YAML [[[x, y], ...], ...] in metres.
+
+    An empty string is no zone. Anything else that is not a list of polygons of three or more
+    finite [x, y] points raises KeepoutZonesError, naming what is wrong.
+    """
+    if not text.strip():
+        return []
+    import yaml
+    try:
+        zones = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise KeepoutZonesError(f'keepout_zones is not YAML: {error}') from error
+    if not isinstance(zones, list):
+        raise KeepoutZonesError(f'keepout_zones must be a list of polygons, got {zones!r}')
+    polygons = []
+    for number, zone in enumerate(zones):
+        try:
+            points = [(float(p[0]), float(p[1])) for p in zone if len(p) == 2]
+        except (TypeError, ValueError, IndexError):
+            points = []
+        if not isinstance(zone, list) or len(points) != len(zone) or len(points) < 3 or not all(
+                math.isfinite(v) for point in points for v in point):
+            raise KeepoutZonesError(f'keepout_zones polygon {number}: {zone!r} is not three or '
+                                    'more finite [x, y] points')
+        polygons.append(points)
+    return polygons
