@@ -34,8 +34,8 @@ def drive(run, limit=2000):
 
 @pytest.mark.slow
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 100_000), policy=st.sampled_from(['warnsdorff-bt', 'greedy',
-                                                              'dqn+safety', 'random']))
+@given(seed=st.integers(0, 100_000),
+       policy=st.sampled_from(['warnsdorff-bt', 'greedy', 'dqn+safety', 'random']))
 def test_no_move_of_any_planner_enters_a_keep_out_cell(seed, policy):
     rng = np.random.default_rng(seed)
     rows, cols = 7, 8
