@@ -263,3 +263,27 @@ def test_with_stamped_cmd_vel_the_planner_sends_twist_stamped_and_the_sim_follow
         codes = stop_nodes(nodes)
     assert codes['planner_node'] == 0
     assert 'cmd_vel: following TwistStamped' in (tmp_path / 'sim_node.log').read_text()
+
+
+def test_playback_streams_the_bag_from_the_offset_without_reading_it_whole():
+    from ccpp_sim.play import BagStream
+    bag = BagStream(SIM_BAG)
+    messages = bag.messages(start_offset=3.0)
+    assert iter(messages) is messages  # a generator: one message at a time
+    first = next(messages)
+    assert first[0] >= bag.start_ns + 3e9
+    rest = sum(1 for _ in messages)
+    assert 0 < 1 + rest < bag.count == sum(1 for _ in bag.messages())
+
+
+@pytest.mark.slow
+def test_the_playback_soak_makes_a_sim_bag_and_reports_flat_memory(tmp_path):
+    from ccpp_sim.playback_soak import main as soak_main
+    out = tmp_path / 'soak.json'
+    assert soak_main(['--bag', str(tmp_path / 'bag'), '--size-gb', '0.06', '--rate', '0.2',
+                      '--out', str(out)]) == 0
+    import json
+    report = json.loads(out.read_text())
+    assert report['made']['clouds'] == 5 and report['bag_bytes'] > 0.06e9
+    assert 'cloud_registered: 5 messages published' in report['played'][0]
+    assert 0 < report['rss_start_mb'] <= report['rss_peak_mb'] < 1000

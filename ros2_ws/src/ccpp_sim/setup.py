@@ -28,6 +28,7 @@ setup(
             'ccpp-play = ccpp_sim.play:main',
             'ccpp-demo = ccpp_sim.demo:main',
             'ccpp-soak = ccpp_sim.soak:main',
+            'ccpp-playback-soak = ccpp_sim.playback_soak:main',
             'ccpp-closed-loop-bench = ccpp_sim.closed_loop_bench:main',
             'ccpp-fuzz-bench = ccpp_sim.fuzz_bench:main',
         ],

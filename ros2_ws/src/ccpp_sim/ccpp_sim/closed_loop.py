@@ -14,7 +14,7 @@ from typing import Dict, List, Optional
 import yaml
 
 EXECUTABLES = {'sim_node': 'ccpp_sim', 'perception_node': 'ccpp_perception',
-               'planner_node': 'ccpp_planner'}
+               'planner_node': 'ccpp_planner', 'ccpp-play': 'ccpp_sim'}
 
 
 def executable(name: str) -> str:

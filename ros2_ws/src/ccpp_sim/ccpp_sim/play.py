@@ -6,6 +6,9 @@
 No deserialise/serialise round trip: each message is published as the bytes in the bag. Timing
 follows the recorded receive times, divided by --rate. A corrupt or truncated bag, or a message
 type this installation does not know, stops playback with an error naming the file or topic.
+
+Messages are streamed from the file, one at a time, so memory stays flat whatever the bag's
+size (a real ZED bag is gigabytes); each pass of --loop reads the file again.
 """
 
 import argparse
@@ -13,7 +16,7 @@ import importlib
 from pathlib import Path
 import sys
 import time
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, Iterator, List, Optional, Sequence, Tuple
 
 import rclpy
 from rclpy.qos import QoSProfile
@@ -35,23 +38,47 @@ def message_class(topic: str, msgtype: str):
         raise BagError(f'topic {topic}: unknown message type {msgtype!r} ({error})') from error
 
 
+class BagStream:
+    """A bag's chosen connections and a way to stream its messages; checked on opening."""
+
+    def __init__(self, path: Path, topics: Optional[Sequence[str]] = None) -> None:
+        from rosbags.rosbag2 import Reader
+        self.path = Path(path)
+        try:
+            with Reader(self.path) as reader:
+                self.connections = [c for c in reader.connections
+                                    if not topics or c.topic in topics]
+                if topics:
+                    unknown = set(topics) - {c.topic for c in reader.connections}
+                    if unknown:
+                        raise BagError(f'{path}: no topic {sorted(unknown)} in the bag')
+                self.start_ns = reader.start_time
+                self.count = sum(c.msgcount for c in self.connections)
+        except BagError:
+            raise
+        except Exception as error:  # rosbags raises its own errors for broken files
+            raise BagError(f'{path}: cannot read the bag ({type(error).__name__}: '
+                           f'{error})') from error
+
+    def messages(self, start_offset: float = 0.0) -> Iterator[Tuple[int, str, bytes]]:
+        """Yield (timestamp_ns, topic, raw CDR) in time order, from `start_offset` s on."""
+        from rosbags.rosbag2 import Reader
+        start = self.start_ns + int(start_offset * 1e9)
+        try:
+            with Reader(self.path) as reader:
+                chosen = {c.id for c in self.connections}
+                wanted = [c for c in reader.connections if c.id in chosen]
+                for connection, stamp, raw in reader.messages(wanted, start=start):
+                    yield stamp, connection.topic, bytes(raw)
+        except Exception as error:
+            raise BagError(f'{self.path}: cannot read the bag ({type(error).__name__}: '
+                           f'{error})') from error
+
+
 def read_bag(path: Path, topics: Optional[Sequence[str]] = None):
-    """Return (connections, messages as (timestamp_ns, topic, raw)) of a bag, checked."""
-    from rosbags.rosbag2 import Reader
-    try:
-        with Reader(path) as reader:
-            connections = [c for c in reader.connections
-                           if not topics or c.topic in topics]
-            if topics:
-                unknown = set(topics) - {c.topic for c in reader.connections}
-                if unknown:
-                    raise BagError(f'{path}: no topic {sorted(unknown)} in the bag')
-            messages = [(t, c.topic, bytes(raw)) for c, t, raw in reader.messages(connections)]
-    except BagError:
-        raise
-    except Exception as error:  # rosbags raises its own errors for broken files
-        raise BagError(f'{path}: cannot read the bag ({type(error).__name__}: {error})') from error
-    return connections, messages
+    """Return (connections, messages as (timestamp_ns, topic, raw)) of a small bag, in memory."""
+    stream = BagStream(path, topics)
+    return stream.connections, list(stream.messages())
 
 
 def play(path: Path, rate: float = 1.0, loop: bool = False, start_offset: float = 0.0,
@@ -65,9 +92,10 @@ def play(path: Path, rate: float = 1.0, loop: bool = False, start_offset: float 
     """
     if rate <= 0:
         raise BagError('rate must be > 0')
-    connections, messages = read_bag(path, topics)
-    if not messages:
+    bag = BagStream(path, topics)
+    if bag.count == 0:
         raise BagError(f'{path}: no messages to play')
+    connections = bag.connections
     remap = remap or {}
     own = node is None
     if own:
@@ -90,15 +118,16 @@ def play(path: Path, rate: float = 1.0, loop: bool = False, start_offset: float 
         while time.monotonic() < deadline and not all(
                 p.get_subscription_count() > 0 for p in publishers.values()):
             rclpy.spin_once(node, timeout_sec=0.05)
-        first = messages[0][0]
-        selected = [m for m in messages if m[0] - first >= start_offset * 1e9]
         pass_count = 0
         while True:
             pass_count += 1
             began = time.monotonic()
-            start = selected[0][0]
-            bar = tqdm(total=len(selected), unit='msg', desc=str(path), disable=not progress)
-            for stamp, topic, raw in selected:
+            start: Optional[int] = None
+            bar = tqdm(total=bag.count if not start_offset else None, unit='msg',
+                       desc=str(path), disable=not progress)
+            for stamp, topic, raw in bag.messages(start_offset):
+                if start is None:
+                    start = stamp
                 due = began + (stamp - start) * 1e-9 / rate
                 while True:
                     wait = due - time.monotonic()
@@ -114,6 +143,8 @@ def play(path: Path, rate: float = 1.0, loop: bool = False, start_offset: float 
                 published[topic] += 1
                 bar.update()
             bar.close()
+            if start is None:
+                raise BagError(f'{path}: no messages after --start-offset {start_offset} s')
             if not loop or (loops and pass_count >= loops):
                 break
         # Let reliable messages drain before the publishers go.
