@@ -99,19 +99,33 @@ ROSDEP_KEYS = {
     'rosgraph_msgs': 'rosgraph_msgs',
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy',
     'yaml': 'python3-yaml', 'PIL': 'python3-pil', 'matplotlib': 'python3-matplotlib',
-    'tqdm': 'python3-tqdm', 'torch': 'python3-torch', 'gymnasium': 'python3-gymnasium-pip',
-    'open3d': 'python3-open3d', 'cv2': 'python3-opencv', 'rosbags': 'python3-rosbags-pip',
+    'tqdm': 'python3-tqdm', 'torch': 'python3-torch-pip', 'gymnasium': 'python3-gymnasium-pip',
+    'open3d': 'python3-open3d-pip', 'cv2': 'python3-opencv', 'rosbags': 'python3-rosbags-pip',
     'mcap': 'python3-mcap-pip', 'tensorboard': 'python3-tensorboard-pip',
-    'numba': 'python3-numba', 'elkai': 'python3-elkai-pip',
+    'numba': 'python3-numba-pip', 'elkai': 'python3-elkai-pip',
     'flask': 'python3-flask', 'ray': 'python3-ray-pip',
 }
+
+
+# Keys rosdistro resolves on Ubuntu noble (ROS 2 Jazzy), read in ros/rosdistro's rosdep/python.yaml
+# on 2026-12-15: each has an Ubuntu entry for every release, noble included.
+ROSDISTRO_KEYS = {'python3-numpy', 'python3-scipy', 'python3-yaml', 'python3-pil',
+                  'python3-matplotlib', 'python3-tqdm', 'python3-opencv', 'python3-flask',
+                  'python3-pytest', 'python3-hypothesis', 'python3-open3d-pip',
+                  'python3-msgpack'}
+# ROS 2 Jazzy packages: rosdep resolves them from the distribution's index (ros-jazzy-*).
+ROS_PACKAGE_KEYS = {'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs', 'sensor_msgs',
+                    'nav_msgs', 'geometry_msgs', 'diagnostic_msgs', 'rosgraph_msgs',
+                    'ament_index_python', 'ament_cmake', 'rosidl_default_generators',
+                    'rosidl_default_runtime'}
+CCPP_ROSDEP = ROOT / 'rosdep' / 'ccpp.yaml'
 
 
 PACKAGES = ['ccpp_common', 'ccpp_planner', 'ccpp_learning', 'ccpp_perception', 'ccpp_sim']
 # What runs on the robot; training, benchmarking, plotting and tool libraries stay out of it.
 ROBOT_PACKAGES = ['ccpp_common', 'ccpp_planner', 'ccpp_perception']
 TOOL_ONLY_KEYS = {'python3-matplotlib', 'python3-tqdm', 'python3-gymnasium-pip',
-                  'python3-tensorboard-pip', 'python3-open3d', 'python3-elkai-pip',
+                  'python3-tensorboard-pip', 'python3-open3d-pip', 'python3-elkai-pip',
                   'python3-flask', 'python3-ray-pip'}
 
 
@@ -138,6 +152,23 @@ def runtime_imports(package: str) -> set:
 def declared(package: str, tags=('depend', 'exec_depend')) -> set:
     manifest = ElementTree.parse(ROOT / 'ros2_ws' / 'src' / package / 'package.xml').getroot()
     return {e.text for e in manifest if e.tag in tags}
+
+
+def test_every_declared_key_resolves_on_jazzy_and_is_listed_in_the_docs():
+    import yaml
+    ours = yaml.safe_load(CCPP_ROSDEP.read_text())
+    for key, rule in ours.items():
+        assert rule['ubuntu']['pip']['packages'], f'{key}: no pip package for Ubuntu'
+    assert not set(ours) & ROSDISTRO_KEYS, 'rosdep/ccpp.yaml shadows a rosdistro key'
+    workspace = {p.name for p in (ROOT / 'ros2_ws' / 'src').iterdir()
+                 if (p / 'package.xml').is_file()}
+    documented = (ROOT / 'docs' / 'dependencies.md').read_text()
+    tags = ('depend', 'exec_depend', 'build_depend', 'buildtool_depend', 'test_depend')
+    for package in sorted(workspace):
+        for key in declared(package, tags):
+            assert key in ROSDISTRO_KEYS | ROS_PACKAGE_KEYS | workspace | set(ours), (
+                f'{package}: rosdep key {key} resolves nowhere on Jazzy/noble')
+            assert f'`{key}`' in documented, f'{key} ({package}) is not in docs/dependencies.md'
 
 
 @pytest.mark.parametrize('package', PACKAGES)

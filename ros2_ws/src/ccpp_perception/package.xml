@@ -19,13 +19,13 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-numba-pip</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
   <!-- the open3d reference pipeline and the PCD reader of tools/ (benchmark and tests) -->
-  <test_depend>python3-open3d</test_depend>
+  <test_depend>python3-open3d-pip</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
 
