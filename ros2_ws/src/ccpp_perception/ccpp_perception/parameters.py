@@ -13,6 +13,11 @@ from ccpp_common.parameters import parameter
 class PerceptionParameters:
     """Topics, frames and the camera mounting of perception_node."""
 
+    activate_on_start: bool = parameter(
+        True, 'configure and activate the lifecycle node at start (ros2 run); false: wait for a '
+        "lifecycle manager (nav2's lifecycle_manager) to drive configure and activate",
+        read_only=True)
+
     cloud_topic: str = parameter('/zed/zed_node/point_cloud/cloud_registered',
                                  'PointCloud2 topic (the ZED ROS 2 wrapper default)',
                                  read_only=True)

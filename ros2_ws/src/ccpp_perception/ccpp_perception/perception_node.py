@@ -14,10 +14,10 @@ from typing import Dict, Optional, Set
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import OccupancyGrid
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
 
+from ccpp_common.lifecycle import ManagedNode
 from ccpp_common.node_main import run_node
 from ccpp_common.ros_parameters import apply_parameter_changes, declare_parameters
 from ccpp_perception.cloud_cdr import read_point_cloud
@@ -35,20 +35,29 @@ def pipeline_config(params: PerceptionParameters, pipeline: PipelineConfig) -> P
     return replace(pipeline, mount=mount)
 
 
-class PerceptionNode(Node):
-    """Turns ZED clouds into occupancy grids."""
+class PerceptionNode(ManagedNode):
+    """Turns ZED clouds into occupancy grids (a lifecycle node: ccpp_common.lifecycle)."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__('perception_node', **kwargs)
         self.params = declare_parameters(self, PerceptionParameters)
-        config = pipeline_config(self.params, declare_parameters(self, PipelineConfig,
-                                                                 mount=CameraMount()))
-        self.pipeline = ObstacleGridPipeline(config)
-        self.pipeline.warm_up()
+        self.pipeline_parameters = declare_parameters(self, PipelineConfig, mount=CameraMount())
+        self.pipeline: Optional[ObstacleGridPipeline] = None
         apply_parameter_changes(self, PerceptionParameters, lambda: self.params,
                                 self.apply_node_parameters)
-        apply_parameter_changes(self, PipelineConfig, lambda: self.pipeline.config,
+        apply_parameter_changes(self, PipelineConfig, self.current_pipeline_config,
                                 self.apply_pipeline_parameters)
+        if self.params.activate_on_start:
+            self.start_now()
+
+    def current_pipeline_config(self) -> PipelineConfig:
+        return self.pipeline.config if self.pipeline else self.pipeline_parameters
+
+    def configure(self) -> None:
+        """Build (and warm up) the pipeline, the publishers and the cloud subscription."""
+        self.pipeline = ObstacleGridPipeline(pipeline_config(self.params,
+                                                             self.pipeline_parameters))
+        self.pipeline.warm_up()
         self.clouds_received = 0
         self.clouds_rejected = 0
         self.grids_published = 0
@@ -57,19 +66,26 @@ class PerceptionNode(Node):
         self.last_rejection_log = -1e9
         self.last_result: Optional[GridResult] = None
         self.fallbacks = 0
-        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_timer(1.0, self.publish_diagnostics)
+        make = self.make
+        self.diagnostics_publisher = make(self.create_publisher(DiagnosticArray, '/diagnostics',
+                                                                10))
+        make(self.create_timer(1.0, self.publish_diagnostics))
         grid_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                               durability=DurabilityPolicy.VOLATILE)
-        self.grid_publisher = self.create_publisher(OccupancyGrid, self.params.grid_topic,
-                                                    grid_qos)
-        self.points_publisher = (self.create_publisher(
-            PointCloud2, 'perception/obstacle_points', qos_profile_sensor_data)
+        self.grid_publisher = make(self.create_publisher(OccupancyGrid, self.params.grid_topic,
+                                                         grid_qos))
+        self.points_publisher = (make(self.create_publisher(
+            PointCloud2, 'perception/obstacle_points', qos_profile_sensor_data))
             if self.params.publish_obstacle_points else None)
-        self.create_subscription(PointCloud2, self.params.cloud_topic, self.on_cloud,
-                                 qos_profile_sensor_data, raw=True)
+        make(self.create_subscription(PointCloud2, self.params.cloud_topic, self.on_cloud,
+                                      qos_profile_sensor_data, raw=True))
+
+    def cleaned_up(self) -> None:
+        self.pipeline = None
 
     def on_cloud(self, raw: bytes) -> None:
+        if not self.active or self.pipeline is None:
+            return  # inactive: no processing
         self.clouds_received += 1
         try:
             cloud = read_point_cloud(raw)
@@ -98,12 +114,15 @@ class PerceptionNode(Node):
     def apply_node_parameters(self, params: PerceptionParameters, changed: Set[str]) -> None:
         """Put a new camera mounting in force (topics and frames are read-only)."""
         self.params = params
-        self.pipeline = ObstacleGridPipeline(pipeline_config(params, self.pipeline.config))
+        if self.pipeline is not None:
+            self.pipeline = ObstacleGridPipeline(pipeline_config(params, self.pipeline.config))
         self.get_logger().info(f'parameters changed: {", ".join(sorted(changed))}')
 
     def apply_pipeline_parameters(self, config: PipelineConfig, changed: Set[str]) -> None:
         """Rebuild the pipeline with the changed settings."""
-        self.pipeline = ObstacleGridPipeline(config)
+        self.pipeline_parameters = config
+        if self.pipeline is not None:
+            self.pipeline = ObstacleGridPipeline(config)
         self.get_logger().info(f'parameters changed: {", ".join(sorted(changed))}')
 
     def reject(self, kind: str, detail: str) -> None:

@@ -233,3 +233,44 @@ def test_a_burst_of_bad_clouds_is_counted_per_reason_in_diagnostics(ros):
             'dropped: data too short') == '3' and values.get('grids_published') == str(
                 node.grids_published)
     assert ros.spin_until(counted, 5.0), diagnostics[-1:] or 'no diagnostics'
+
+
+def test_the_lifecycle_services_drive_perception_and_inactive_means_no_processing(ros):
+    from lifecycle_msgs.msg import State, Transition
+    from lifecycle_msgs.srv import ChangeState, GetState
+    node, listener, grids = start(ros, [Parameter('activate_on_start', value=False),
+                                        Parameter('camera_pitch', value=0.0),
+                                        Parameter('camera_x', value=0.0)])
+    change = listener.create_client(ChangeState, '/perception_node/change_state')
+    get = listener.create_client(GetState, '/perception_node/get_state')
+    assert change.wait_for_service(timeout_sec=5.0)
+    publisher = listener.create_publisher(PointCloud2, ZED_TOPIC, QoSProfile(depth=5))
+
+    def transition(kind):
+        future = change.call_async(ChangeState.Request(transition=Transition(id=kind)))
+        assert ros.spin_until(future.done, 5.0) and future.result().success
+
+    def state():
+        future = get.call_async(GetState.Request())
+        assert ros.spin_until(future.done, 5.0)
+        return future.result().current_state.id
+
+    def published_for(seconds):
+        before = len(grids)
+        for _ in range(int(seconds / 0.1)):
+            publisher.publish(small_cloud())
+            ros.spin_for(0.1)
+        return len(grids) - before
+
+    assert state() == State.PRIMARY_STATE_UNCONFIGURED and node.pipeline is None
+    transition(Transition.TRANSITION_CONFIGURE)
+    assert state() == State.PRIMARY_STATE_INACTIVE
+    assert published_for(1.0) == 0 and node.clouds_received == 0  # inactive: nothing processed
+    transition(Transition.TRANSITION_ACTIVATE)
+    assert published_for(1.0) > 0
+    transition(Transition.TRANSITION_DEACTIVATE)
+    ros.spin_for(0.3)
+    received = node.clouds_received
+    assert published_for(1.0) == 0 and node.clouds_received == received
+    transition(Transition.TRANSITION_CLEANUP)
+    assert state() == State.PRIMARY_STATE_UNCONFIGURED and node.pipeline is None

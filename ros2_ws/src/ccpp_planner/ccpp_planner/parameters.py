@@ -11,6 +11,10 @@ class PlannerParameters:
 
     budget: int = parameter(150, 'movement budget of a run, in moves (cell steps); set at run '
                             'time it becomes the budget of the run in progress', 1, 1000000)
+    activate_on_start: bool = parameter(
+        True, 'configure and activate the lifecycle node at start (ros2 run); false: wait for a '
+        "lifecycle manager (nav2's lifecycle_manager) to drive configure and activate",
+        read_only=True)
     autostart: bool = parameter(False, 'start covering without waiting for start_coverage (a '
                                 'resumed run waits paused all the same)', read_only=True)
     policy: str = parameter('dqn+safety', 'planner that picks each move: any registered policy '

@@ -17,10 +17,10 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
 from nav_msgs.msg import OccupancyGrid, Odometry, Path as PathMessage
 import numpy as np
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from ccpp_common.cdr import CdrError
+from ccpp_common.lifecycle import ManagedNode
 from ccpp_common.node_main import run_node
 from ccpp_common.ros_parameters import apply_parameter_changes, declare_parameters
 from ccpp_planner.dqn.policy_file import PolicyFileError
@@ -84,7 +84,15 @@ def motion_limits(p: PlannerParameters) -> MotionLimits:
                         position_tolerance=p.position_tolerance)
 
 
-class PlannerNode(Node):
+# dqn-thesis plays only 10 x 10 maps; every other registered planner runs on any area.
+NODE_POLICIES = tuple(name for name in POLICIES if name != 'dqn-thesis')
+
+
+class PolicyChoiceError(ValueError):
+    """The `policy` parameter names no planner the node runs."""
+
+
+class PlannerNode(ManagedNode):
     """Coverage planner: converts messages for the coverage run and publishes what it decides."""
 
     def make_policy(self, p: PlannerParameters) -> Policy:
@@ -103,54 +111,80 @@ class PlannerNode(Node):
                                + (f' ({self.model_path})' if self.model_path else ''))
         return policy
 
+    CONFIGURATION_ERRORS = (PolicyFileError, PolicyChoiceError, KeepoutZonesError, ValueError,
+                            OSError)
+
     def __init__(self, **kwargs) -> None:
         super().__init__('planner_node', **kwargs)
-        p = self.params = declare_parameters(self, PlannerParameters)
+        self.params = declare_parameters(self, PlannerParameters)
+        self.run: Optional[CoverageRun] = None
+        self.cmd_publisher = None
+        apply_parameter_changes(self, PlannerParameters, lambda: self.params, self.apply)
+        if self.params.activate_on_start:
+            self.start_now()
+
+    # Lifecycle (ccpp_common.lifecycle) ---------------------------------------------------------
+    def activated(self) -> None:
+        self.publish_outputs()
+
+    def deactivated(self) -> None:
+        """Stop the robot (a zero Twist); nothing is processed until activated again."""
+        self.publish_velocity(STOP)
+        self.save()
+
+    def cleaned_up(self) -> None:
+        self.run, self.cmd_publisher = None, None
+
+    def configure(self) -> None:
+        """Load the policy, build the run, make every publisher, subscription and timer."""
+        p = self.params
         policy = self.make_policy(p)
         coverage_map = CoverageMap(p.map_rows, p.map_cols, p.cell_size, p.map_origin_x,
                                    p.map_origin_y, p.clear_after, mark_after=p.mark_after,
                                    obstacle_range=p.obstacle_range)
+        # Keep-out zones: the polygons of the parameters file and nav2's keepout mask, together.
+        self.keepout_polygons = coverage_map.forbidden_by_polygons(
+            parse_keepout_zones(p.keepout_zones))
+        self.keepout_mask = np.zeros_like(self.keepout_polygons)
         self.run = CoverageRun(coverage_map, policy, p.budget, run_limits(p), motion_limits(p))
         resumed = p.resume and p.state_file and Path(p.state_file).is_file()
         if resumed:
             self.run.load(Path(p.state_file))
             self.get_logger().info(f'resumed {p.state_file}: {self.run.counters.moves_made} '
                                    f'moves, {len(self.run.counters.path)} path cells; paused')
+        self.run.keep_out(self.keepout_polygons)
         self.poses = PoseHistory(p.pose_history)
         self.input_limits = input_limits(p)
         self.rejections = Rejections()
         self.last_save = self.now()
-        apply_parameter_changes(self, PlannerParameters, lambda: self.params, self.apply)
 
-        self.cmd_publisher = self.create_publisher(
-            TwistStamped if p.enable_stamped_cmd_vel else Twist, p.cmd_vel_topic, COMMANDS)
-        self.status_publisher = self.create_publisher(CoverageStatus, 'coverage_status', LATCHED)
-        self.map_publisher = self.create_publisher(OccupancyGrid, 'coverage_map', LATCHED)
-        self.path_publisher = self.create_publisher(PathMessage, 'coverage_path', LATCHED)
-        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(Odometry, p.odom_topic, self.on_odometry, 50)
-        self.create_subscription(OccupancyGrid, p.grid_topic, self.on_grid,
-                                 QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE),
-                                 raw=True)
+        make = self.make
+        self.cmd_publisher = make(self.create_publisher(
+            TwistStamped if p.enable_stamped_cmd_vel else Twist, p.cmd_vel_topic, COMMANDS))
+        self.status_publisher = make(self.create_publisher(CoverageStatus, 'coverage_status',
+                                                           LATCHED))
+        self.map_publisher = make(self.create_publisher(OccupancyGrid, 'coverage_map', LATCHED))
+        self.path_publisher = make(self.create_publisher(PathMessage, 'coverage_path', LATCHED))
+        self.diagnostics_publisher = make(self.create_publisher(DiagnosticArray, '/diagnostics',
+                                                                10))
+        make(self.create_subscription(Odometry, p.odom_topic, self.on_odometry, 50))
+        make(self.create_subscription(
+            OccupancyGrid, p.grid_topic, self.on_grid,
+            QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE), raw=True))
+        # The area's bounds are taken while configured, active or not: they arrive latched once.
         if p.prior_map_topic:
-            self.create_subscription(OccupancyGrid, p.prior_map_topic, self.on_prior_map, LATCHED,
-                                     raw=True)
-        # Keep-out zones: the polygons of the parameters file and nav2's keepout mask, together.
-        self.keepout_polygons = coverage_map.forbidden_by_polygons(
-            parse_keepout_zones(p.keepout_zones))
-        self.keepout_mask = np.zeros_like(self.keepout_polygons)
-        self.run.keep_out(self.keepout_polygons)
+            make(self.create_subscription(OccupancyGrid, p.prior_map_topic, self.on_prior_map,
+                                          LATCHED, raw=True))
         if p.keepout_mask_topic:
-            self.create_subscription(OccupancyGrid, p.keepout_mask_topic, self.on_keepout_mask,
-                                     LATCHED, raw=True)
-        self.create_service(StartCoverage, 'start_coverage', self.on_start)
-        self.create_service(PauseCoverage, 'pause_coverage', self.on_pause)
-        self.create_service(ResetCoverage, 'reset_coverage', self.on_reset)
-        self.create_timer(1.0 / p.control_rate, self.control)
-        self.create_timer(1.0 / p.status_rate, self.publish_outputs)
+            make(self.create_subscription(OccupancyGrid, p.keepout_mask_topic,
+                                          self.on_keepout_mask, LATCHED, raw=True))
+        make(self.create_service(StartCoverage, 'start_coverage', self.on_start))
+        make(self.create_service(PauseCoverage, 'pause_coverage', self.on_pause))
+        make(self.create_service(ResetCoverage, 'reset_coverage', self.on_reset))
+        make(self.create_timer(1.0 / p.control_rate, self.control))
+        make(self.create_timer(1.0 / p.status_rate, self.publish_outputs))
         if p.autostart and not resumed:
             self.run.start()
-        self.publish_outputs()
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -158,6 +192,8 @@ class PlannerNode(Node):
     def apply(self, params: PlannerParameters, changed: Set[str]) -> None:
         """Put parameters changed at run time in force (the read-only ones cannot change)."""
         self.params = params
+        if self.run is None:  # not configured: on_configure reads them
+            return
         self.run.limits = run_limits(params)
         self.run.controller.limits = motion_limits(params)
         self.run.map.clear_after = params.clear_after
@@ -177,6 +213,8 @@ class PlannerNode(Node):
                                   'so far)', throttle_duration_sec=2.0)
 
     def on_odometry(self, odometry: Odometry) -> None:
+        if not self.active:
+            return
         pose, twist = odometry.pose.pose, odometry.twist.twist
         stamp = seconds(odometry.header.stamp)
         problem = odometry_problem(odometry.header.frame_id, xyz(pose.position),
@@ -204,6 +242,8 @@ class PlannerNode(Node):
         return grid
 
     def on_grid(self, raw: bytes) -> None:
+        if not self.active:
+            return
         # Raw bytes: the size is checked before any cell is copied (a huge grid costs nothing).
         grid = self.grid_cells(raw, 'grid', replace(self.input_limits,
                                                     base_frame=self.params.base_frame))
@@ -244,6 +284,9 @@ class PlannerNode(Node):
 
     # Services ------------------------------------------------------------------------------
     def on_start(self, request, response):
+        if not self.active:
+            response.success, response.message = False, 'planner_node is inactive: activate it'
+            return response
         response.success, response.message = self.run.start(int(request.budget))
         self.publish_outputs()
         return response
@@ -265,6 +308,8 @@ class PlannerNode(Node):
 
     # Control -------------------------------------------------------------------------------
     def publish_velocity(self, velocity: Velocity) -> None:
+        if self.cmd_publisher is None:
+            return
         twist = Twist()
         twist.linear.x, twist.angular.z = velocity.linear, velocity.angular
         if self.params.enable_stamped_cmd_vel:
@@ -276,6 +321,8 @@ class PlannerNode(Node):
             self.cmd_publisher.publish(twist)
 
     def control(self) -> None:
+        if not self.active:
+            return
         decision = self.run.control(self.now())
         for event in decision.events:
             log = self.get_logger()
@@ -290,6 +337,8 @@ class PlannerNode(Node):
             self.save()
 
     def save(self) -> None:
+        if self.run is None:
+            return
         if self.params.state_file:
             try:
                 self.run.save(Path(self.params.state_file))
@@ -300,6 +349,8 @@ class PlannerNode(Node):
 
     # Outputs -------------------------------------------------------------------------------
     def publish_outputs(self) -> None:
+        if self.run is None:
+            return
         status = CoverageStatus(**self.run.status())
         stamp = self.get_clock().now().to_msg()
         status.header.stamp = stamp
@@ -361,19 +412,11 @@ class PlannerNode(Node):
 
     def destroy_node(self) -> None:
         try:
-            if self.context.ok():
+            if self.context.ok() and self.active:
                 self.publish_velocity(STOP)
             self.save()
         finally:
             super().destroy_node()
-
-
-# dqn-thesis plays only 10 x 10 maps; every other registered planner runs on any area.
-NODE_POLICIES = tuple(name for name in POLICIES if name != 'dqn-thesis')
-
-
-class PolicyChoiceError(ValueError):
-    """The `policy` parameter names no planner the node runs."""
 
 
 def main(args=None) -> None:

@@ -124,6 +124,47 @@ def test_keep_out_zones_of_the_parameters_and_of_a_mask_are_never_entered_nor_ow
     assert maps[-1].data.count(99) == 2  # drawn apart from obstacles (100)
 
 
+def test_the_lifecycle_services_configure_activate_deactivate_and_clean_up_the_planner(ros):
+    from lifecycle_msgs.msg import State, Transition
+    from lifecycle_msgs.srv import ChangeState, GetState
+    world = GridWorld(ros, np.zeros((6, 6), dtype=bool), start=(0, 0))
+    node = planner(ros, autostart=True, activate_on_start=False)
+    client = ros.node('lifecycle_client')
+    change = client.create_client(ChangeState, '/planner_node/change_state')
+    get = client.create_client(GetState, '/planner_node/get_state')
+    assert change.wait_for_service(timeout_sec=5.0) and get.wait_for_service(timeout_sec=5.0)
+
+    def transition(kind):
+        future = change.call_async(ChangeState.Request(transition=Transition(id=kind)))
+        assert ros.spin_until(future.done, 5.0)
+        return future.result().success
+
+    def state():
+        future = get.call_async(GetState.Request())
+        assert ros.spin_until(future.done, 5.0)
+        return future.result().current_state.id
+
+    assert state() == State.PRIMARY_STATE_UNCONFIGURED and node.run is None
+    assert transition(Transition.TRANSITION_CONFIGURE)
+    assert state() == State.PRIMARY_STATE_INACTIVE and node.run is not None
+    run(ros, world, node, seconds=1.0)  # inactive: odometry and grids are not even read
+    assert not world.commands and node.run.robot is None
+    assert transition(Transition.TRANSITION_ACTIVATE) and state() == State.PRIMARY_STATE_ACTIVE
+    assert run(ros, world, node, until=lambda: node.run.counters.moves_made >= 2, limit=30.0)
+    assert any(c[0] > 0.0 for c in world.commands)
+    assert transition(Transition.TRANSITION_DEACTIVATE)
+    assert state() == State.PRIMARY_STATE_INACTIVE
+    run(ros, world, node, seconds=0.3)
+    stopped_at = len(world.commands)
+    assert world.commands[-1] == (0.0, 0.0), 'deactivate sends a zero Twist last'
+    run(ros, world, node, seconds=1.0)
+    assert len(world.commands) == stopped_at, 'an inactive planner commands nothing'
+    assert transition(Transition.TRANSITION_CLEANUP)
+    assert state() == State.PRIMARY_STATE_UNCONFIGURED and node.run is None
+    assert transition(Transition.TRANSITION_CONFIGURE)  # and it can be configured again
+    assert node.run is not None and node.run.counters.moves_made == 0
+
+
 def test_an_unknown_policy_stops_the_node_naming_the_planners_it_runs(ros):
     with pytest.raises(PolicyChoiceError) as error:
         planner(ros, policy='offline')  # the benchmark's reference needs the true map
