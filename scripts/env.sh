@@ -8,7 +8,7 @@ export PATH=$VIRTUAL_ENV/bin:$PATH
 export AMENT_PREFIX_PATH=$VIRTUAL_ENV
 export CMAKE_PREFIX_PATH=$VIRTUAL_ENV
 export RMW_IMPLEMENTATION=${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}
-export FASTRTPS_DEFAULT_PROFILES_FILE=${FASTRTPS_DEFAULT_PROFILES_FILE:-$_ccpp_root/config/fastdds_profile.xml}
+export FASTRTPS_DEFAULT_PROFILES_FILE=${FASTRTPS_DEFAULT_PROFILES_FILE:-$_ccpp_root/ros2_ws/src/ccpp_bringup/dds/fastdds_profile.xml}
 export FASTDDS_DEFAULT_PROFILES_FILE=$FASTRTPS_DEFAULT_PROFILES_FILE
 if [ -f "$_ccpp_root/ros2_ws/install/setup.bash" ]; then
     # shellcheck disable=SC1091

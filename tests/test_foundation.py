@@ -117,11 +117,13 @@ ROSDISTRO_KEYS = {'python3-numpy', 'python3-scipy', 'python3-yaml', 'python3-pil
 ROS_PACKAGE_KEYS = {'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs', 'sensor_msgs',
                     'nav_msgs', 'geometry_msgs', 'diagnostic_msgs', 'rosgraph_msgs',
                     'ament_index_python', 'ament_cmake', 'rosidl_default_generators',
-                    'rosidl_default_runtime'}
+                    'rosidl_default_runtime', 'launch', 'launch_ros',
+                    'nav2_lifecycle_manager'}
 CCPP_ROSDEP = ROOT / 'rosdep' / 'ccpp.yaml'
 
 
-PACKAGES = ['ccpp_common', 'ccpp_planner', 'ccpp_learning', 'ccpp_perception', 'ccpp_sim']
+PACKAGES = ['ccpp_common', 'ccpp_planner', 'ccpp_learning', 'ccpp_perception', 'ccpp_sim',
+            'ccpp_bringup']
 # What runs on the robot; training, benchmarking, plotting and tool libraries stay out of it.
 ROBOT_PACKAGES = ['ccpp_common', 'ccpp_planner', 'ccpp_perception']
 TOOL_ONLY_KEYS = {'python3-matplotlib', 'python3-tqdm', 'python3-gymnasium-pip',

@@ -34,9 +34,20 @@ def test_every_yaml_default_is_the_dataclass_default():
                                  ('perception_node', 'ccpp_perception',
                                   (PerceptionParameters, PipelineConfig))):
         loaded = yaml.safe_load((SRC / package / 'config' / f'{node}.yaml').read_text())
-        values = loaded[node]['ros__parameters']
+        values = loaded[f'/**/{node}']['ros__parameters']
         expected = {spec.name: spec.default for t in types for spec in parameter_fields(t)}
         assert values == expected
+
+
+def test_a_parameter_file_keyed_for_any_namespace_reaches_a_namespaced_node(ros, tmp_path):
+    from ccpp_planner.planner_node import PlannerNode
+    text = (SRC / 'ccpp_bringup' / 'config' / 'robot.yaml').read_text()
+    assert '    budget: 150' in text
+    (tmp_path / 'robot.yaml').write_text(text.replace('    budget: 150', '    budget: 77'))
+    node = ros.add(PlannerNode(context=ros.context, namespace='mower', cli_args=[
+        '--ros-args', '--params-file', str(tmp_path / 'robot.yaml')]))
+    assert node.get_fully_qualified_name() == '/mower/planner_node'
+    assert node.params.budget == 77 and node.get_parameter('budget').value == 77
 
 
 def live_value(spec):

@@ -8,7 +8,7 @@ perception pipeline and the planner's runtime describe their settings with it to
 """
 
 from dataclasses import Field, field, fields, MISSING
-from typing import Any, Iterator, List, Optional
+from typing import Any, Dict, Iterator, List, Optional
 
 import yaml
 
@@ -33,14 +33,28 @@ def parameter_fields(parameters_type: type) -> Iterator[Field]:
             yield spec
 
 
-def yaml_defaults(node_name: str, *parameter_types: type) -> str:
-    """Return the `config/<node>.yaml` text of `parameter_types`: defaults with their meaning."""
-    lines = ['# Generated from the parameter dataclasses (scripts/parameters.py): edit those.',
-             f'{node_name}:', '  ros__parameters:']
+def yaml_defaults(node_name: str, *parameter_types: type,
+                  overrides: Optional[Dict[str, object]] = None, header: bool = True) -> str:
+    """Return the `config/<node>.yaml` text of `parameter_types`: defaults with their meaning.
+
+    The section is keyed `/**/<node>`, so that the file applies to the node in any namespace.
+    `overrides` replace defaults (the file then says which differ from the default).
+    """
+    overrides = overrides or {}
+    unknown = set(overrides) - {spec.name for t in parameter_types for spec in parameter_fields(t)}
+    if unknown:
+        raise ValueError(f'{node_name}: no parameter {sorted(unknown)}')
+    lines = (['# Generated from the parameter dataclasses (scripts/parameters.py): edit those.']
+             if header else [])
+    lines += [f'/**/{node_name}:', '  ros__parameters:']
     for parameters_type in parameter_types:
         for spec in parameter_fields(parameters_type):
-            value = yaml.safe_dump([spec.default], default_flow_style=True).strip()[1:-1]
-            lines.append(f'    {spec.name}: {value}  # {spec.metadata["description"]}')
+            changed = spec.name in overrides
+            value = yaml.safe_dump([overrides[spec.name] if changed else spec.default],
+                                   default_flow_style=True).strip()[1:-1]
+            note = ' (default ' + yaml.safe_dump([spec.default], default_flow_style=True).strip(
+            )[1:-1] + ')' if changed else ''
+            lines.append(f'    {spec.name}: {value}  # {spec.metadata["description"]}{note}')
     return '\n'.join(lines) + '\n'
 
 

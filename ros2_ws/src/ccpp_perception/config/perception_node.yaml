@@ -1,5 +1,5 @@
 # Generated from the parameter dataclasses (scripts/parameters.py): edit those.
-perception_node:
+/**/perception_node:
   ros__parameters:
     activate_on_start: true  # configure and activate the lifecycle node at start (ros2 run); false: wait for a lifecycle manager (nav2's lifecycle_manager) to drive configure and activate
     cloud_topic: /zed/zed_node/point_cloud/cloud_registered  # PointCloud2 topic (the ZED ROS 2 wrapper default)

@@ -1,5 +1,5 @@
 # Generated from the parameter dataclasses (scripts/parameters.py): edit those.
-planner_node:
+/**/planner_node:
   ros__parameters:
     budget: 150  # movement budget of a run, in moves (cell steps); set at run time it becomes the budget of the run in progress
     activate_on_start: true  # configure and activate the lifecycle node at start (ros2 run); false: wait for a lifecycle manager (nav2's lifecycle_manager) to drive configure and activate

@@ -1,5 +1,5 @@
 # Generated from the parameter dataclasses (scripts/parameters.py): edit those.
-sim_node:
+/**/sim_node:
   ros__parameters:
     world: 'garden:7:8'  # garden:SEED:SIZE or a world file (.yaml or .txt)
     cell_size: 0.5  # world cell edge (m)

@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
-  Fast DDS profile for ccpp (scripts/env.sh points FASTRTPS_DEFAULT_PROFILES_FILE here).
+  Fast DDS profile for ccpp (scripts/env.sh and the ccpp_bringup launch files point
+  FASTDDS_DEFAULT_PROFILES_FILE here).
   A ZED HD720 PointCloud2 is 1280 x 720 x 16 B = 14.7 MB. With the default 0.5 MB shared-memory
   segment such a cloud falls back to fragmented UDP, where best-effort QoS loses it. A 64 MB segment
   carries several clouds between processes on this host; UDPv4 stays for other hosts.
