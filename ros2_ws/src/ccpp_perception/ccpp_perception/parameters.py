@@ -13,6 +13,15 @@ from ccpp_common.parameters import parameter
 class PerceptionParameters:
     """Topics, frames and the camera mounting of perception_node."""
 
+    mount_check_tilt: float = parameter(
+        0.087, "warn when the fitted ground tilts more than this from the mounting's (rad; "
+        'the median over the last mount_check_frames fits)', 0.0, 1.5)
+    mount_check_height: float = parameter(
+        0.08, 'warn when the fitted ground lies further than this from base_link z = 0 (m)',
+        0.0, 5.0)
+    mount_check_frames: int = parameter(
+        20, 'clouds the mount check and the ground-fallback warning look back over', 2, 10000,
+        read_only=True)
     activate_on_start: bool = parameter(
         True, 'configure and activate the lifecycle node at start (ros2 run); false: wait for a '
         "lifecycle manager (nav2's lifecycle_manager) to drive configure and activate",

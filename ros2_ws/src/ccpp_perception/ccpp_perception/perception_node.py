@@ -8,12 +8,15 @@ nav_msgs/OccupancyGrid stamped with the cloud's stamp. Clouds it cannot use are 
 throttled warning that says why; the node keeps running.
 """
 
+from collections import deque
 from dataclasses import replace
-from typing import Dict, Optional, Set
+import math
+from typing import Deque, Dict, List, Optional, Set
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import OccupancyGrid
+import numpy as np
 from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
 
@@ -24,8 +27,8 @@ from ccpp_perception.cloud_cdr import read_point_cloud
 from ccpp_perception.cloud_fields import CloudRejected, xyz_view
 from ccpp_perception.messages import occupancy_grid, xyz_cloud
 from ccpp_perception.parameters import PerceptionParameters
-from ccpp_perception.pipeline import (CameraMount, GridResult, ObstacleGridPipeline,
-                                      PipelineConfig)
+from ccpp_perception.pipeline import (CameraMount, check_mount, GridResult, MountCheck,
+                                      ObstacleGridPipeline, PipelineConfig)
 
 
 def pipeline_config(params: PerceptionParameters, pipeline: PipelineConfig) -> PipelineConfig:
@@ -66,6 +69,12 @@ class PerceptionNode(ManagedNode):
         self.last_rejection_log = -1e9
         self.last_result: Optional[GridResult] = None
         self.fallbacks = 0
+        frames = self.params.mount_check_frames
+        self.recent_planes: Deque[np.ndarray] = deque(maxlen=frames)
+        self.recent_fallbacks: Deque[bool] = deque(maxlen=frames)
+        self.mount_check: Optional[MountCheck] = None
+        self.last_mount_warning = -1e9
+        self.mount_warnings: List[str] = []
         make = self.make
         self.diagnostics_publisher = make(self.create_publisher(DiagnosticArray, '/diagnostics',
                                                                 10))
@@ -103,6 +112,7 @@ class PerceptionNode(ManagedNode):
         result = self.pipeline.process(points)
         self.last_result = result
         self.fallbacks += result.ground_source != 'ransac'
+        self.check_ground(result)
         ros_stamp = Time(sec=cloud.stamp_sec, nanosec=cloud.stamp_nanosec)
         self.grid_publisher.publish(occupancy_grid(result.grid, self.pipeline.config, ros_stamp,
                                                    self.params.base_frame))
@@ -110,6 +120,46 @@ class PerceptionNode(ManagedNode):
         if self.points_publisher is not None:
             self.points_publisher.publish(xyz_cloud(result.obstacle_points, ros_stamp,
                                                     self.params.base_frame))
+
+    def check_ground(self, result: GridResult) -> None:
+        """Warn when the fitted ground disagrees with the mounting, or keeps falling back to it.
+
+        Over the last mount_check_frames clouds: the median fitted plane against the mounting's
+        z = 0 (with the mounting it implies in the message), and the share of clouds whose
+        ground fell back to the mounting's plane.
+        """
+        p = self.params
+        fell_back = result.ground_source != 'ransac'
+        self.recent_fallbacks.append(fell_back)
+        if not fell_back:
+            self.recent_planes.append(result.ground_plane)
+        warnings = []
+        if len(self.recent_planes) >= max(2, p.mount_check_frames // 2):
+            plane = np.median(np.array(self.recent_planes), axis=0)
+            check = self.mount_check = check_mount(plane, self.pipeline.config.mount)
+            if check.tilt > p.mount_check_tilt or abs(check.height) > p.mount_check_height:
+                e = check.estimate
+                warnings.append(
+                    f'the fitted ground disagrees with the camera mounting: tilted '
+                    f'{math.degrees(check.tilt):.1f} deg (limit '
+                    f'{math.degrees(p.mount_check_tilt):.1f}), {check.height:+.3f} m from '
+                    f'base_link z = 0 (limit {p.mount_check_height}), median of the last '
+                    f'{len(self.recent_planes)} fits. The ground implies camera_x={e.x:.3f} '
+                    f'camera_y={e.y:.3f} camera_z={e.z:.3f} camera_roll={e.roll:.3f} '
+                    f'camera_pitch={e.pitch:.3f} camera_yaw={e.yaw:.3f}: set these (or fix '
+                    'the TF) if the robot stands on level ground')
+        full = len(self.recent_fallbacks) == self.recent_fallbacks.maxlen
+        fallbacks = sum(self.recent_fallbacks)
+        if full and fallbacks > len(self.recent_fallbacks) / 2:
+            warnings.append(f"the ground fell back to the mounting's plane in {fallbacks} of "
+                            f'the last {len(self.recent_fallbacks)} clouds: no ground where the '
+                            'mounting puts it; check camera_z and camera_pitch')
+        now = self.get_clock().now().nanoseconds * 1e-9
+        self.mount_warnings = warnings
+        if warnings and now - self.last_mount_warning >= 10.0:
+            for text in warnings:
+                self.get_logger().warning(text)
+            self.last_mount_warning = now
 
     def apply_node_parameters(self, params: PerceptionParameters, changed: Set[str]) -> None:
         """Put a new camera mounting in force (topics and frames are read-only)."""
@@ -152,12 +202,22 @@ class PerceptionNode(ManagedNode):
                   ('ground_fallback_rate', f'{self.fallbacks / processed:.3f}' if processed
                    else 'n/a')]
         values += [(f'dropped: {kind}', count) for kind, count in sorted(self.rejections.items())]
+        if self.mount_check is not None:
+            check, e = self.mount_check, self.mount_check.estimate
+            values += [('mount_check_tilt_deg', f'{math.degrees(check.tilt):.2f}'),
+                       ('mount_check_ground_height_m', f'{check.height:+.3f}'),
+                       ('mount_estimate', f'x={e.x:.3f} y={e.y:.3f} z={e.z:.3f} '
+                        f'roll={e.roll:.3f} pitch={e.pitch:.3f} yaw={e.yaw:.3f}')]
+        mount = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if self.mount_warnings else
+            DiagnosticStatus.OK, name='ccpp_perception: camera mounting', hardware_id='ccpp',
+            message='; '.join(self.mount_warnings) or 'the ground agrees')
         if self.last_result is not None:
             values.append(('last_ground_source', self.last_result.ground_source))
             values += [(f'last_frame_ms: {stage}', f'{1000 * seconds:.2f}')
                        for stage, seconds in self.last_result.stage_seconds.items()]
         entry.values = [KeyValue(key=key, value=str(value)) for key, value in values]
-        array = DiagnosticArray(status=[entry])
+        array = DiagnosticArray(status=[entry, mount])
         array.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_publisher.publish(array)
 

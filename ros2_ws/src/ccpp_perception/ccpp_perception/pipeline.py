@@ -350,3 +350,43 @@ def packed_view(points: np.ndarray) -> Optional[np.ndarray]:
         return None
     return np.lib.stride_tricks.as_strided(points, shape=(rows * cols * 4,), strides=(4,),
                                            writeable=False)
+
+
+@dataclass
+class MountCheck:
+    """How a fitted ground plane disagrees with the mounting, and the mounting it implies."""
+
+    tilt: float
+    'Angle between the fitted ground normal and base_link z (rad).'
+    height: float
+    'Height of the fitted ground under the base_link origin (m); 0 when the mounting is right.'
+    estimate: CameraMount
+    'The mounting under which the fitted ground would be the plane z = 0 (yaw kept).'
+
+
+def check_mount(plane: np.ndarray, mount: CameraMount) -> MountCheck:
+    """Compare a fitted ground plane in base_link (a, b, c, d; c > 0) with the mounting's z = 0.
+
+    The ground cannot tell yaw, nor x and y: the estimate rotates the mounting by the smallest
+    rotation that takes the fitted normal to z (Rodrigues) and shifts it up by the plane's
+    offset, so a user can copy its camera_z, camera_pitch and camera_roll.
+    """
+    normal = np.asarray(plane[:3], dtype=float)
+    scale = np.linalg.norm(normal)
+    normal, offset = normal / scale, float(plane[3]) / scale
+    tilt = math.acos(min(1.0, max(-1.0, normal[2])))
+    axis = np.cross(normal, [0.0, 0.0, 1.0])
+    sine = np.linalg.norm(axis)
+    correction = np.eye(3)
+    if sine > 1e-12:
+        k = axis / sine
+        skew = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+        correction = np.eye(3) + sine * skew + (1 - normal[2]) * skew @ skew
+    rotation = correction @ mount.rotation()
+    translation = correction @ mount.translation() + np.array([0.0, 0.0, offset])
+    pitch = math.asin(max(-1.0, min(1.0, -rotation[2, 0])))
+    roll = math.atan2(rotation[2, 1], rotation[2, 2])
+    yaw = math.atan2(rotation[1, 0], rotation[0, 0])
+    estimate = CameraMount(float(translation[0]), float(translation[1]), float(translation[2]),
+                           roll, pitch, yaw)
+    return MountCheck(tilt, -offset / normal[2], estimate)

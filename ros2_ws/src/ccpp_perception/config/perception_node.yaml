@@ -1,6 +1,9 @@
 # Generated from the parameter dataclasses (scripts/parameters.py): edit those.
 /**/perception_node:
   ros__parameters:
+    mount_check_tilt: 0.087  # warn when the fitted ground tilts more than this from the mounting's (rad; the median over the last mount_check_frames fits)
+    mount_check_height: 0.08  # warn when the fitted ground lies further than this from base_link z = 0 (m)
+    mount_check_frames: 20  # clouds the mount check and the ground-fallback warning look back over
     activate_on_start: true  # configure and activate the lifecycle node at start (ros2 run); false: wait for a lifecycle manager (nav2's lifecycle_manager) to drive configure and activate
     cloud_topic: /zed/zed_node/point_cloud/cloud_registered  # PointCloud2 topic (the ZED ROS 2 wrapper default)
     grid_topic: perception/occupancy_grid  # OccupancyGrid output topic

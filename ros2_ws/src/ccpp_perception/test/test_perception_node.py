@@ -3,7 +3,7 @@
 from pathlib import Path
 
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from hypothesis import given, HealthCheck, settings, strategies as st
 from nav_msgs.msg import OccupancyGrid
 import numpy as np
@@ -274,3 +274,28 @@ def test_the_lifecycle_services_drive_perception_and_inactive_means_no_processin
     assert published_for(1.0) == 0 and node.clouds_received == received
     transition(Transition.TRANSITION_CLEANUP)
     assert state() == State.PRIMARY_STATE_UNCONFIGURED and node.pipeline is None
+
+
+def test_a_wrong_mounting_is_reported_with_the_mounting_the_ground_implies(ros):
+    from ccpp_perception.pipeline import CameraMount
+    from ccpp_perception.tools.synthetic import render_cloud, ZedCamera
+    node, listener, grids = start(ros, [Parameter('mount_check_frames', value=4)])
+    diagnostics = []
+    listener.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
+    publisher = listener.create_publisher(PointCloud2, ZED_TOPIC, qos_profile_sensor_data)
+    camera = ZedCamera(320, 180, 175.0, 175.0, 8.0, CameraMount(0.25, 0.0, 0.62, 0.0, 0.48))
+    cloud = zed_cloud(render_cloud(camera, (), np.random.default_rng(3), 0.05, 0.0, 0.005),
+                      Time(sec=5, nanosec=7))
+
+    def warnings():
+        return [s for a in diagnostics for s in a.status if s.level == DiagnosticStatus.WARN
+                and s.name == 'ccpp_perception: camera mounting']
+
+    def warned():
+        publisher.publish(cloud)
+        return bool(warnings())
+    assert ros.spin_until(warned, 15.0), diagnostics[-1:] or 'no diagnostics'
+    status = warnings()[0]
+    assert 'camera_z=0.6' in status.message and 'camera_pitch=0.4' in status.message
+    assert abs(node.mount_check.estimate.z - 0.62) < 0.03
+    assert abs(node.mount_check.estimate.pitch - 0.48) < 0.02

@@ -202,3 +202,23 @@ def test_bucket_neighbour_search_is_exact_or_gives_up_with_nan(max_ring):
     # Cells far too small for the cloud's extent: coarser buckets, the same distances.
     tiny = mean_neighbour_distance(points, queries, 8, 1e-6, -1)
     np.testing.assert_allclose(tiny, expected, rtol=1e-12)
+
+
+def test_the_ground_under_a_wrong_mounting_gives_the_mounting_back():
+    from ccpp_perception.pipeline import CameraMount, check_mount, ObstacleGridPipeline
+    from ccpp_perception.tools.synthetic import render_cloud, ZedCamera
+    true = CameraMount(0.25, 0.0, 0.62, 0.03, 0.48, 0.0)
+    camera = ZedCamera(640, 360, 350.0, 350.0, 8.0, true)
+    points = render_cloud(camera, (), np.random.default_rng(1), 0.1, 0.0, 0.005)[..., :3]
+    result = ObstacleGridPipeline().process(points)  # the default mounting: z 0.45, pitch 0.35
+    assert result.ground_source == 'ransac'
+    check = check_mount(result.ground_plane, CameraMount())
+    assert check.tilt > 0.1 and check.height < -0.15
+    assert abs(check.estimate.z - true.z) < 0.02
+    assert abs(check.estimate.pitch - true.pitch) < 0.01
+    assert abs(check.estimate.roll - true.roll) < 0.01
+    right = ObstacleGridPipeline().process(render_cloud(
+        ZedCamera(640, 360, 350.0, 350.0, 8.0, CameraMount()), (), np.random.default_rng(1),
+        0.1, 0.0, 0.005)[..., :3])
+    agreed = check_mount(right.ground_plane, CameraMount())
+    assert agreed.tilt < 0.01 and abs(agreed.height) < 0.01
