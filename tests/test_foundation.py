@@ -52,17 +52,39 @@ def test_coverage_status_travels_between_two_processes(ros_multiprocess, process
     assert received[0].state == CoverageStatus.STATE_COVERING
 
 
-def test_hd720_cloud_crosses_processes_on_best_effort_qos(ros_multiprocess, processes):
+@pytest.mark.parametrize('kind, width, height', [('cloud', 1280, 720), ('hd2k', 2208, 1242)],
+                         ids=['HD720', 'HD2K'])
+def test_a_zed_cloud_crosses_processes_on_best_effort_qos(ros_multiprocess, processes, kind,
+                                                          width, height):
     received = []
     listener = ros_multiprocess.node('cloud_listener')
     listener.create_subscription(PointCloud2, 'big_cloud', received.append,
                                  qos_profile_sensor_data)
     processes.append(subprocess.Popen(
-        [sys.executable, str(HELPERS / 'publish_until_heard.py'), 'cloud', 'big_cloud', '20']))
+        [sys.executable, str(HELPERS / 'publish_until_heard.py'), kind, 'big_cloud', '20']))
     assert ros_multiprocess.spin_until(lambda: bool(received), timeout=20.0)
     cloud = received[0]
-    assert len(cloud.data) == 1280 * 720 * 16 >= 15e6 * 0.98
-    assert (cloud.width, cloud.height) == (1280, 720)
+    assert len(cloud.data) == width * height * 16  # HD2K: 43.9 MB
+    assert (cloud.width, cloud.height) == (width, height)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('kind', ['cloud', 'hd2k', 'hd2k-reliable'],
+                         ids=['HD720', 'HD2K', 'HD2K-reliable'])
+def test_perception_node_in_its_own_process_turns_a_zed_cloud_into_a_grid(
+        ros_multiprocess, processes, kind):
+    from nav_msgs.msg import OccupancyGrid
+    grids = []
+    listener = ros_multiprocess.node('grid_listener')
+    listener.create_subscription(OccupancyGrid, 'perception/occupancy_grid', grids.append, 10)
+    node = INSTALL / 'ccpp_perception' / 'lib' / 'ccpp_perception' / 'perception_node'
+    processes.append(subprocess.Popen([str(node)], stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL))
+    processes.append(subprocess.Popen(
+        [sys.executable, str(HELPERS / 'publish_until_heard.py'), kind,
+         '/zed/zed_node/point_cloud/cloud_registered', '30']))
+    assert ros_multiprocess.spin_until(lambda: bool(grids), timeout=40.0), (
+        f'no grid from a {kind} cloud')
 
 
 @pytest.mark.parametrize('package, executable', [

@@ -20,9 +20,9 @@ def coverage_status():
     return status, QoSProfile(depth=10)
 
 
-def hd720_cloud():
+def hd720_cloud(width=1280, height=720):
     from sensor_msgs.msg import PointCloud2, PointField
-    width, height, step = 1280, 720, 16
+    step = 16
     cloud = PointCloud2(height=height, width=width, point_step=step, row_step=step * width,
                         is_dense=False, is_bigendian=False)
     cloud.fields = [PointField(name=name, offset=4 * i, datatype=PointField.FLOAT32, count=1)
@@ -37,7 +37,10 @@ def main() -> None:
     kind, topic, seconds = sys.argv[1], sys.argv[2], float(sys.argv[3])
     rclpy.init()
     node = rclpy.create_node('publish_until_heard')
-    message, qos = {'status': coverage_status, 'cloud': hd720_cloud}[kind]()
+    message, qos = {'status': coverage_status, 'cloud': hd720_cloud,
+                    'hd2k': lambda: hd720_cloud(2208, 1242),
+                    'hd2k-reliable': lambda: (hd720_cloud(2208, 1242)[0], QoSProfile(depth=5))
+                    }[kind]()
     publisher = node.create_publisher(type(message), topic, qos)
     deadline = time.monotonic() + seconds
     extra = 0

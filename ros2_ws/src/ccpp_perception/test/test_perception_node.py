@@ -299,3 +299,17 @@ def test_a_wrong_mounting_is_reported_with_the_mounting_the_ground_implies(ros):
     assert 'camera_z=0.6' in status.message and 'camera_pitch=0.4' in status.message
     assert abs(node.mount_check.estimate.z - 0.62) < 0.03
     assert abs(node.mount_check.estimate.pitch - 0.48) < 0.02
+
+
+def test_an_hd2k_cloud_from_a_publisher_in_the_same_process_gives_a_grid(ros):
+    # How ZED users run it: the wrapper and the node in one process (a component container).
+    node, listener, grids = start(ros, [Parameter('camera_pitch', value=0.0),
+                                        Parameter('camera_x', value=0.0)])
+    xs, ys = np.meshgrid(np.linspace(1, 3, 2208), np.linspace(-1, 1, 1242))
+    points = np.zeros((1242, 2208, 4), dtype=np.float32)
+    points[..., 0], points[..., 1], points[..., 2] = xs, ys, -0.45
+    cloud = zed_cloud(points, Time(sec=5, nanosec=7))
+    assert len(cloud.data) == 2208 * 1242 * 16
+    publisher = listener.create_publisher(PointCloud2, ZED_TOPIC, qos_profile_sensor_data)
+    assert ros.spin_until(lambda: publisher.publish(cloud) or bool(grids), 20.0)
+    assert node.clouds_rejected == 0 and (grid_array(grids[-1]) == GROUND).sum() > 100
