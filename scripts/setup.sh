@@ -49,13 +49,23 @@ fi
 stamp=$root/ros2_ws/install/.ccpp-sources
 sources=$(cd ros2_ws/src && find . -type f -not -path '*/__pycache__/*' -not -name '*.pyc' \
     -newer "$stamp" 2>/dev/null | head -1 || true)
-if [ ! -f "$stamp" ] || [ -n "$sources" ] || [ setup.cfg -nt "$stamp" ]; then
+# tf2_msgs (TFMessage) is built from scripts/vendor only where none is installed: the PyPI
+# wheels have none; a ROS 2 install has its own, and it is never shadowed.
+base_paths=(src)
+vendor_missing=
+if [ -d "$root/ros2_ws/install/tf2_msgs" ] || ! "$venv/bin/python" -c 'import tf2_msgs' 2>/dev/null
+then
+    base_paths+=("$root/scripts/vendor")
+    [ -d "$root/ros2_ws/install/tf2_msgs" ] || vendor_missing=yes
+fi
+if [ ! -f "$stamp" ] || [ -n "$sources" ] || [ setup.cfg -nt "$stamp" ] || [ -n "$vendor_missing" ]
+then
     log 'colcon build of ros2_ws'
     (
         export AMENT_PREFIX_PATH=$venv CMAKE_PREFIX_PATH=$venv
         export PATH=$venv/bin:$PATH
         cd ros2_ws
-        "$venv/bin/colcon" --log-base log build --symlink-install \
+        "$venv/bin/colcon" --log-base log build --symlink-install --base-paths "${base_paths[@]}" \
             --event-handlers console_cohesion- status- summary+ \
             --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$venv/bin/python" \
             >"$root/ros2_ws/colcon-build.log" 2>&1 || {

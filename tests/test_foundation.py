@@ -118,7 +118,7 @@ ROSDEP_KEYS = {
     'ccpp_msgs': 'ccpp_msgs', 'ament_index_python': 'ament_index_python',
     'ccpp_perception': 'ccpp_perception', 'ccpp_planner': 'ccpp_planner',
     'ccpp_common': 'ccpp_common', 'ccpp_learning': 'ccpp_learning',
-    'rosgraph_msgs': 'rosgraph_msgs',
+    'rosgraph_msgs': 'rosgraph_msgs', 'tf2_msgs': 'tf2_msgs', 'tf2_ros': 'tf2_ros',
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy',
     'yaml': 'python3-yaml', 'PIL': 'python3-pil', 'matplotlib': 'python3-matplotlib',
     'tqdm': 'python3-tqdm', 'torch': 'python3-torch-pip', 'gymnasium': 'python3-gymnasium-pip',
@@ -140,7 +140,7 @@ ROS_PACKAGE_KEYS = {'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs',
                     'nav_msgs', 'geometry_msgs', 'diagnostic_msgs', 'rosgraph_msgs',
                     'ament_index_python', 'ament_cmake', 'rosidl_default_generators',
                     'rosidl_default_runtime', 'launch', 'launch_ros',
-                    'nav2_lifecycle_manager'}
+                    'nav2_lifecycle_manager', 'tf2_ros', 'tf2_msgs'}
 CCPP_ROSDEP = ROOT / 'rosdep' / 'ccpp.yaml'
 
 

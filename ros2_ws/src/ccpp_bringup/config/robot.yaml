@@ -3,6 +3,8 @@
 # parameter; copy it and pass yours as params_file:=.
 /**/perception_node:
   ros__parameters:
+    use_tf: true  # take the camera mounting from TF (base_frame <- the cloud frame, as the URDF publishes it); the camera_* parameters stay in force until TF knows it, and always with use_tf false
+    camera_frame: zed_left_camera_frame  # the frame clouds must be in (the ZED wrapper's <camera_name>_left_camera_frame); a cloud in another frame is dropped with the reason
     mount_check_tilt: 0.087  # warn when the fitted ground tilts more than this from the mounting's (rad; the median over the last mount_check_frames fits)
     mount_check_height: 0.08  # warn when the fitted ground lies further than this from base_link z = 0 (m)
     mount_check_frames: 20  # clouds the mount check and the ground-fallback warning look back over

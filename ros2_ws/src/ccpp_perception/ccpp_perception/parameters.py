@@ -13,6 +13,14 @@ from ccpp_common.parameters import parameter
 class PerceptionParameters:
     """Topics, frames and the camera mounting of perception_node."""
 
+    use_tf: bool = parameter(
+        True, 'take the camera mounting from TF (base_frame <- the cloud frame, as the URDF '
+        'publishes it); the camera_* parameters stay in force until TF knows it, and always '
+        'with use_tf false', read_only=True)
+    camera_frame: str = parameter(
+        'zed_left_camera_frame', "the frame clouds must be in (the ZED wrapper's "
+        '<camera_name>_left_camera_frame); a cloud in another frame is dropped with the reason',
+        read_only=True)
     mount_check_tilt: float = parameter(
         0.087, "warn when the fitted ground tilts more than this from the mounting's (rad; "
         'the median over the last mount_check_frames fits)', 0.0, 1.5)

@@ -29,6 +29,7 @@ from ccpp_perception.messages import occupancy_grid, xyz_cloud
 from ccpp_perception.parameters import PerceptionParameters
 from ccpp_perception.pipeline import (CameraMount, check_mount, GridResult, MountCheck,
                                       ObstacleGridPipeline, PipelineConfig)
+from ccpp_perception.tf_mount import TfMount
 
 
 def pipeline_config(params: PerceptionParameters, pipeline: PipelineConfig) -> PipelineConfig:
@@ -88,6 +89,18 @@ class PerceptionNode(ManagedNode):
             if self.params.publish_obstacle_points else None)
         make(self.create_subscription(PointCloud2, self.params.cloud_topic, self.on_cloud,
                                       qos_profile_sensor_data, raw=True))
+        self.tf: Optional[TfMount] = None
+        self.mount_source = 'parameters'
+        if self.params.use_tf:
+            self.tf = TfMount(self)
+            if self.tf.static is not None:
+                make(self.tf.subscription)
+            self.get_logger().info(
+                f'camera mounting: from TF ({self.params.base_frame} <- '
+                f'{self.params.camera_frame}, via {self.tf.source}); the camera_* parameters '
+                'until TF knows it')
+        else:
+            self.get_logger().info('camera mounting: the camera_* parameters (use_tf false)')
 
     def cleaned_up(self) -> None:
         self.pipeline = None
@@ -107,6 +120,12 @@ class PerceptionNode(ManagedNode):
             self.reject('undecodable', f'undecodable PointCloud2 ({type(error).__name__}: '
                                        f'{error})')
             return
+        if cloud.frame_id != self.params.camera_frame:
+            self.reject('wrong frame', f"cloud in frame '{cloud.frame_id}', expected "
+                                       f"'{self.params.camera_frame}' (camera_frame)")
+            return
+        if self.tf is not None:
+            self.follow_tf()
         if points.shape[0] == 1 and cloud.height == 1:
             points = points[0]  # unorganized: (N, 3), no pixel stride
         result = self.pipeline.process(points)
@@ -120,6 +139,23 @@ class PerceptionNode(ManagedNode):
         if self.points_publisher is not None:
             self.points_publisher.publish(xyz_cloud(result.obstacle_points, ros_stamp,
                                                     self.params.base_frame))
+
+    def follow_tf(self) -> None:
+        """Put the mounting TF gives in force when it differs from the one in use."""
+        assert self.tf is not None and self.pipeline is not None
+        mount = self.tf.mount(self.params.base_frame, self.params.camera_frame)
+        if mount is None:
+            return
+        current = self.pipeline.config.mount
+        if self.mount_source == 'tf' and all(
+                abs(getattr(mount, a) - getattr(current, a)) < 1e-6
+                for a in ('x', 'y', 'z', 'roll', 'pitch', 'yaw')):
+            return
+        self.pipeline = ObstacleGridPipeline(replace(self.pipeline.config, mount=mount))
+        self.mount_source = 'tf'
+        self.get_logger().info(
+            f'camera mounting from TF: x={mount.x:.3f} y={mount.y:.3f} z={mount.z:.3f} '
+            f'roll={mount.roll:.3f} pitch={mount.pitch:.3f} yaw={mount.yaw:.3f}')
 
     def check_ground(self, result: GridResult) -> None:
         """Warn when the fitted ground disagrees with the mounting, or keeps falling back to it.
@@ -166,6 +202,7 @@ class PerceptionNode(ManagedNode):
         self.params = params
         if self.pipeline is not None:
             self.pipeline = ObstacleGridPipeline(pipeline_config(params, self.pipeline.config))
+            self.mount_source = 'parameters'  # until TF, where it is used, says otherwise
         self.get_logger().info(f'parameters changed: {", ".join(sorted(changed))}')
 
     def apply_pipeline_parameters(self, config: PipelineConfig, changed: Set[str]) -> None:
@@ -197,7 +234,8 @@ class PerceptionNode(ManagedNode):
             level=DiagnosticStatus.WARN if self.clouds_rejected else DiagnosticStatus.OK,
             name='ccpp_perception: clouds', hardware_id='ccpp',
             message=f'{self.clouds_rejected} of {self.clouds_received} clouds dropped')
-        values = [('clouds_received', self.clouds_received),
+        values = [('mount_source', self.mount_source),
+                  ('clouds_received', self.clouds_received),
                   ('grids_published', self.grids_published),
                   ('ground_fallback_rate', f'{self.fallbacks / processed:.3f}' if processed
                    else 'n/a')]

@@ -154,6 +154,19 @@ class PlannerNode(ManagedNode):
                                    f'moves, {len(self.run.counters.path)} path cells; paused')
         self.run.keep_out(self.keepout_polygons)
         self.poses = PoseHistory(p.pose_history)
+        # Grids are placed by TF (map_frame <- base_frame at the grid's stamp) where tf2_ros is
+        # installed, else by the odometry history. tf2_ros has no PyPI wheel: the TF branch
+        # runs on a ROS 2 install only.
+        self.tf_buffer = None
+        try:
+            import tf2_ros
+            self.tf_buffer = tf2_ros.Buffer()
+            self.tf_listener = tf2_ros.TransformListener(self.tf_buffer, self)
+        except ImportError:
+            pass
+        self.get_logger().info('grids placed by ' + (
+            f'TF ({p.map_frame} <- {p.base_frame})' if self.tf_buffer is not None
+            else 'the odometry history (tf2_ros is not installed)'))
         self.input_limits = input_limits(p)
         self.rejections = Rejections()
         self.last_save = self.now()
@@ -226,6 +239,19 @@ class PlannerNode(ManagedNode):
         self.poses.add(stamp, planar)
         self.run.odometry(planar, self.now())
 
+    def tf_pose(self, stamp: float) -> Optional[Pose2D]:
+        """Return base_frame's planar pose in map_frame at `stamp` from TF, or None."""
+        if self.tf_buffer is None:
+            return None
+        from rclpy.time import Time
+        try:
+            t = self.tf_buffer.lookup_transform(
+                self.params.map_frame, self.params.base_frame,
+                Time(nanoseconds=int(stamp * 1e9))).transform
+        except Exception:  # tf2's lookup, connectivity and extrapolation errors
+            return None
+        return Pose2D(t.translation.x, t.translation.y, yaw_of(t.rotation))
+
     def grid_cells(self, raw: bytes, kind: str, limits: InputLimits) -> Optional[GridView]:
         """Return a valid serialized grid, read in place, or None (dropped and counted)."""
         try:
@@ -249,7 +275,9 @@ class PlannerNode(ManagedNode):
                                                     base_frame=self.params.base_frame))
         if grid is None:
             return
-        pose = self.poses.at(grid.stamp)
+        pose = self.tf_pose(grid.stamp)
+        if pose is None:
+            pose = self.poses.at(grid.stamp)
         if pose is None:
             return self.reject(Problem('grid: no odometry at its stamp',
                                        'no valid odometry within 0.2 s of the grid stamp'))

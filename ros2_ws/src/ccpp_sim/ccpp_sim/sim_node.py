@@ -12,12 +12,13 @@ from typing import Set
 
 from builtin_interfaces.msg import Time
 from ccpp_msgs.srv import DropObstacle
-from geometry_msgs.msg import Twist, TwistStamped
+from geometry_msgs.msg import TransformStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
+from tf2_msgs.msg import TFMessage
 
 from ccpp_common.node_main import run_node
 from ccpp_common.ros_parameters import apply_parameter_changes, declare_parameters
@@ -51,6 +52,13 @@ class SimNode(Node):
         self.last_command = -1e9
         self.collisions = 0
         self.odom_publisher = self.create_publisher(Odometry, '/odom', 50)
+        # TF as robot_state_publisher and a diff-drive controller publish it: odom -> base_link
+        # on /tf with every odometry message, base_link -> the camera once on /tf_static.
+        self.tf_publisher = self.create_publisher(TFMessage, '/tf', 100)
+        static = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.tf_static_publisher = self.create_publisher(TFMessage, '/tf_static', static)
+        self.tf_static_publisher.publish(TFMessage(transforms=[self.camera_transform()]))
         self.cloud_publisher = self.create_publisher(PointCloud2, p.cloud_topic,
                                                      qos_profile_sensor_data)
         # cmd_vel as Twist or TwistStamped, whichever its publishers send (see follow_cmd_vel).
@@ -118,6 +126,22 @@ class SimNode(Node):
         odometry.twist.twist.linear.x = self.state.linear
         odometry.twist.twist.angular.z = self.state.angular
         self.odom_publisher.publish(odometry)
+        moving = TransformStamped(header=odometry.header, child_frame_id='base_link')
+        moving.transform.translation.x, moving.transform.translation.y = pose.position.x, \
+            pose.position.y
+        moving.transform.rotation = pose.orientation
+        self.tf_publisher.publish(TFMessage(transforms=[moving]))
+
+    def camera_transform(self) -> TransformStamped:
+        """Return base_link -> the camera frame: the mounting the clouds are rendered with."""
+        p = self.params
+        mount = TransformStamped(child_frame_id=p.camera_frame)
+        mount.header.stamp = self.get_clock().now().to_msg()
+        mount.header.frame_id = 'base_link'
+        mount.transform.translation.x, mount.transform.translation.z = p.camera_x, p.camera_z
+        mount.transform.rotation.y = math.sin(p.camera_pitch / 2)  # pitch about y, down
+        mount.transform.rotation.w = math.cos(p.camera_pitch / 2)
+        return mount
 
     def publish_cloud(self) -> None:
         p = self.params
