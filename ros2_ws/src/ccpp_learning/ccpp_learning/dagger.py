@@ -65,14 +65,23 @@ def label_games(model: Path, labeller: str, episodes: Sequence[Episode], explore
             planes_out.append(planes)
             features_out.append(features)
             scores_out.append(scorer.move_scores(known, robot, left).astype(np.float32))
-            if rng.random() < explore:
-                allowed = np.flatnonzero(~blocked_moves(known, robot))
-                if len(allowed):
-                    action = int(rng.choice(allowed))
-                    student.moved(action)
-            return np.array([action])
+            return np.array([noisy(action, student, known, robot, rng, explore)])
         play_games(game, decide)
     return np.stack(planes_out), np.stack(features_out), np.stack(scores_out)
+
+
+def noisy(action: int, driver, known: np.ndarray, robot, rng: np.random.Generator,
+          explore: float) -> int:
+    """Return `action`, or with probability `explore` a random move that is not blocked.
+
+    The driver is told of a move it did not choose, so that its plans follow the robot.
+    """
+    if rng.random() < explore:
+        allowed = np.flatnonzero(~blocked_moves(known, robot))
+        if len(allowed):
+            action = int(rng.choice(allowed))
+            driver.moved(action)
+    return action
 
 
 def label_round(model: Path, labeller: str, games: int, map_seed: int, explore: float,

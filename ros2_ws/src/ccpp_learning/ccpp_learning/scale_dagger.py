@@ -28,7 +28,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from ccpp_learning.dagger import agreement, fine_tune, Labels, load_labels, save_labels
+from ccpp_learning.dagger import agreement, fine_tune, Labels, load_labels, noisy, save_labels
 from ccpp_learning.fanout import FanOut
 from ccpp_learning.teachers import RolloutTeacher
 from ccpp_planner.dqn.networks import make_network
@@ -36,7 +36,6 @@ from ccpp_planner.dqn.observation import MultiScaleObservation
 from ccpp_planner.dqn.policy_file import export_policy
 from ccpp_planner.game.coverage_game import CoverageGames
 from ccpp_planner.game.maps import Episode, parse_map_spec
-from ccpp_planner.game.search import blocked_moves
 from ccpp_planner.policies.play import play_episode, play_games
 from ccpp_planner.policies.registry import make_policy
 
@@ -106,12 +105,7 @@ def label_share(model: Optional[str], episodes: Sequence[Episode], explore: floa
             features_out.append(features[0])
             scores_out.append(teacher.move_scores(known, robot, left).astype(np.float32))
             action = driver.act(known, robot, left)
-            if rng.random() < explore:
-                allowed = np.flatnonzero(~blocked_moves(known, robot))
-                if len(allowed):
-                    action = int(rng.choice(allowed))
-                    driver.moved(action)
-            return np.array([action])
+            return np.array([noisy(action, driver, known, robot, rng, explore)])
         play_games(game, decide)
     return np.stack(planes_out), np.stack(features_out), np.stack(scores_out)
 

@@ -9,7 +9,7 @@ path; serves start, pause and reset; saves the run atomically so that it can be 
 from dataclasses import replace
 import math
 from pathlib import Path
-from typing import Optional, Set
+from typing import Optional, Set, Tuple
 
 from ccpp_msgs.msg import CoverageStatus
 from ccpp_msgs.srv import PauseCoverage, ResetCoverage, StartCoverage
@@ -284,26 +284,33 @@ class PlannerNode(ManagedNode):
         cells = np.frombuffer(grid.data, dtype=np.int8).reshape(grid.height, grid.width)
         self.run.perception(cells, grid.resolution, grid.origin[:2], pose, self.now())
 
-    def on_prior_map(self, raw: bytes) -> None:
-        # A latched map is old by nature: its stamp is not checked.
-        grid = self.grid_cells(raw, 'prior map', replace(
+    def map_frame_grid(self, raw: bytes, kind: str) -> Optional[Tuple[np.ndarray, GridView]]:
+        """Return the cells and header of a valid latched grid in map_frame, or None.
+
+        A latched map is old by nature: its stamp is not checked; it may be rotated by a yaw.
+        """
+        grid = self.grid_cells(raw, kind, replace(
             self.input_limits, base_frame=self.params.map_frame, max_stamp_skew=float('inf'),
             yaw_allowed=True))
         if grid is None:
+            return None
+        return np.frombuffer(grid.data, dtype=np.int8).reshape(grid.height, grid.width), grid
+
+    def on_prior_map(self, raw: bytes) -> None:
+        found = self.map_frame_grid(raw, 'prior map')
+        if found is None:
             return
-        cells = np.frombuffer(grid.data, dtype=np.int8).reshape(grid.height, grid.width)
+        cells, grid = found
         self.run.bound_by_prior(cells, grid.resolution, grid.origin[:2],
                                 grid_yaw(grid.orientation))
         self.get_logger().info(f'prior map: {int((~self.run.map.prior_outside).sum())} cells '
                                'inside the area')
 
     def on_keepout_mask(self, raw: bytes) -> None:
-        grid = self.grid_cells(raw, 'keep-out mask', replace(
-            self.input_limits, base_frame=self.params.map_frame, max_stamp_skew=float('inf'),
-            yaw_allowed=True))
-        if grid is None:
+        found = self.map_frame_grid(raw, 'keep-out mask')
+        if found is None:
             return
-        cells = np.frombuffer(grid.data, dtype=np.int8).reshape(grid.height, grid.width)
+        cells, grid = found
         self.keepout_mask = self.run.map.forbidden_by_mask(
             cells, grid.resolution, grid.origin[:2], grid_yaw(grid.orientation))
         self.run.keep_out(self.keepout_polygons | self.keepout_mask)

@@ -165,6 +165,32 @@ def test_the_lifecycle_services_configure_activate_deactivate_and_clean_up_the_p
     assert node.run is not None and node.run.counters.moves_made == 0
 
 
+def test_a_prior_map_in_the_map_frame_bounds_the_area_and_one_in_another_frame_is_refused(ros):
+    from nav_msgs.msg import OccupancyGrid
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    node = planner(ros, prior_map_topic='prior_map')
+    publisher = ros.node('map_server').create_publisher(OccupancyGrid, 'prior_map', latched)
+    prior = OccupancyGrid()
+    prior.header.frame_id = 'map'  # not map_frame (odom): refused, with the reason
+    prior.info.resolution, prior.info.width, prior.info.height = 0.1, 25, 30  # 2.5 x 3 m
+    prior.info.origin.orientation.w = 1.0
+    cells = np.zeros((30, 25), dtype=np.int8)
+    cells[0, 0] = 100  # x, y 0..0.1: a corner of coverage cell (5, 0), row 0 at +y
+    prior.data = cells.ravel().tolist()
+    publisher.publish(prior)
+    assert ros.spin_until(lambda: node.rejections.total > 0, 5.0)
+    assert 'prior map: wrong frame' in node.rejections.counts
+    prior.header.frame_id = 'odom'
+    publisher.publish(prior)
+    assert ros.spin_until(lambda: node.run.map.prior_outside.any(), 5.0)
+    # The any-part rule: the cell with one occupied corner is out, and so is every cell off
+    # the prior (the map is 6 x 6 cells of 0.5 m, 3 x 3 m; x beyond 2.5 m is column 5).
+    outside = node.run.map.prior_outside
+    assert outside[5, 0] and outside[:, 5].all() and outside.sum() == 1 + 6
+
+
 def test_an_unknown_policy_stops_the_node_naming_the_planners_it_runs(ros):
     with pytest.raises(PolicyChoiceError) as error:
         planner(ros, policy='offline')  # the benchmark's reference needs the true map
