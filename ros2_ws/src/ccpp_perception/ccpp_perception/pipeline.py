@@ -157,6 +157,14 @@ class ObstacleGridPipeline:
         camera.setflags(write=False)  # as the received bytes are
         self.process(camera[..., :3])
         self.process(camera.reshape(-1, 4)[:, :3])
+        # Every other layout xyz_view returns compiles its own loops: x, y, z packed without
+        # padding (point_step 12) and with other padding (point_step 20), organized or not.
+        for step in (3, 5):
+            other = np.zeros((8, 8, step), dtype=np.float32)
+            other[..., :3] = camera[..., :3]
+            other.setflags(write=False)
+            self.process(other[..., :3])
+            self.process(other.reshape(-1, step)[:, :3])
         # Loops a small flat cloud does not reach: RANSAC scoring, the isolated-point search.
         points = ground.reshape(-1, 3)
         count_inliers(points, np.array([[0.0, 0.0, 1.0]]), np.zeros(1), 0.01)

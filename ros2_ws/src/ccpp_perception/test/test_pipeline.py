@@ -222,3 +222,26 @@ def test_the_ground_under_a_wrong_mounting_gives_the_mounting_back():
         0.1, 0.0, 0.005)[..., :3])
     agreed = check_mount(right.ground_plane, CameraMount())
     assert agreed.tilt < 0.01 and abs(agreed.height) < 0.01
+
+
+@pytest.mark.parametrize('step, organized', [(12, True), (16, True), (20, True), (32, True),
+                                             (12, False), (16, False), (20, False)])
+def test_after_warm_up_no_cloud_layout_compiles_anything_on_its_first_frame(step, organized):
+    from ccpp_perception import voxels
+    from ccpp_perception.cloud_fields import xyz_view
+    from sensor_msgs.msg import PointField
+    pipeline = ObstacleGridPipeline()
+    pipeline.warm_up()
+    loops = [getattr(voxels, name) for name in dir(voxels)
+             if hasattr(getattr(voxels, name), 'signatures')]
+    compiled = {loop.__name__: len(loop.signatures) for loop in loops}
+    width, height = (64, 36) if organized else (64 * 36, 1)
+    data = np.zeros((64 * 36, step // 4), dtype=np.float32)
+    data[:, 0] = np.linspace(0.5, 4.0, len(data))
+    data[:, 2] = -0.45
+    fields = [PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
+              for i, n in enumerate('xyz')]
+    points = xyz_view(fields, step, width, height, False, memoryview(data.tobytes()),
+                      step * width)
+    pipeline.process(points[0] if height == 1 else points)
+    assert {loop.__name__: len(loop.signatures) for loop in loops} == compiled
