@@ -36,6 +36,7 @@ from ccpp_planner.dqn.observation import MultiScaleObservation
 from ccpp_planner.dqn.policy_file import export_policy
 from ccpp_planner.game.coverage_game import CoverageGames
 from ccpp_planner.game.maps import Episode, parse_map_spec
+from ccpp_planner.game.search import blocked_moves
 from ccpp_planner.policies.play import play_episode, play_games
 from ccpp_planner.policies.registry import make_policy
 
@@ -52,6 +53,9 @@ class ScaleConfig:
     'Games labelled each round, spread evenly over the families.'
     families: str = DEFAULT_FAMILIES
     'KIND:SIZE list of the map families labelled.'
+    teacher: str = 'privileged-rollout'
+    ('Who labels: privileged-rollout (warnsdorff-bt played to the end on the true map after each '
+     'move) or warnsdorff-bt (its own move, from what the robot knows).')
     explore: float = 0.05
     epochs: int = 8
     learning_rate: float = 3e-4
@@ -74,8 +78,17 @@ def round_episodes(config: ScaleConfig, round_index: int) -> List[Episode]:
     return episodes[:config.games] if len(episodes) > config.games else episodes
 
 
+def teacher_scores(teacher, known: np.ndarray, robot, left: int) -> np.ndarray:
+    """Return the teacher's move scores: a RolloutTeacher's, or 1 for a planner's own move."""
+    if isinstance(teacher, RolloutTeacher):
+        return teacher.move_scores(known, robot, left)
+    scores = np.where(blocked_moves(known, robot), np.nan, 0.0)
+    scores[teacher.act(known, robot, left)] = 1.0
+    return scores
+
+
 def label_share(model: Optional[str], episodes: Sequence[Episode], explore: float,
-                seeds: Sequence[int]) -> Labels:
+                seeds: Sequence[int], teacher_name: str = 'privileged-rollout') -> Labels:
     """Play `episodes` and label every state with the privileged teacher's move scores.
 
     The driver is dqn+safety of `model`, or warnsdorff-bt when `model` is None.
@@ -89,11 +102,14 @@ def label_share(model: Optional[str], episodes: Sequence[Episode], explore: floa
         rng = np.random.default_rng(seed)
         driver = (make_policy('dqn+safety', model=Path(model)) if model
                   else make_policy('warnsdorff-bt'))
-        teacher = RolloutTeacher(episode.obstacles)
+        teacher = (RolloutTeacher(episode.obstacles) if teacher_name == 'privileged-rollout'
+                   else make_policy(teacher_name))
         rows, cols = episode.obstacles.shape
         game = CoverageGames(1, rows, cols)
         game.reset_game(0, episode.obstacles, episode.start, episode.budget)
-        driver.reset(game.known[0], tuple(int(v) for v in game.robot[0]), episode.budget)
+        start = tuple(int(v) for v in game.robot[0])
+        driver.reset(game.known[0], start, episode.budget)
+        teacher.reset(game.known[0], start, episode.budget)
         observation.reset([0])
 
         def decide(live: np.ndarray) -> np.ndarray:
@@ -103,19 +119,24 @@ def label_share(model: Optional[str], episodes: Sequence[Episode], explore: floa
                                                  np.array([left]))
             planes_out.append(planes[0])
             features_out.append(features[0])
-            scores_out.append(teacher.move_scores(known, robot, left).astype(np.float32))
-            action = driver.act(known, robot, left)
-            return np.array([noisy(action, driver, known, robot, rng, explore)])
+            scores = teacher_scores(teacher, known, robot, left)
+            scores_out.append(scores.astype(np.float32))
+            action = noisy(driver.act(known, robot, left), driver, known, robot, rng, explore)
+            if not isinstance(teacher, RolloutTeacher) and scores[action] != 1.0:
+                teacher.moved(action)  # the robot went elsewhere: the planner's plans follow it
+            return np.array([action])
         play_games(game, decide)
     return np.stack(planes_out), np.stack(features_out), np.stack(scores_out)
 
 
 def label_round(model: Optional[Path], episodes: List[Episode], explore: float, jobs: int,
-                seed: int, ray: Optional[str] = None) -> Labels:
+                seed: int, ray: Optional[str] = None,
+                teacher: str = 'privileged-rollout') -> Labels:
     """Label `episodes`, split over `jobs` processes; the same set of labels for any split."""
     seeds = [seed * 100_003 + index for index in range(len(episodes))]
     # Interleaved shares: the large maps are spread over the processes.
-    shares = [(str(model) if model else None, episodes[j::jobs], explore, seeds[j::jobs])
+    shares = [(str(model) if model else None, episodes[j::jobs], explore, seeds[j::jobs],
+               teacher)
               for j in range(jobs) if episodes[j::jobs]]
     fanout = FanOut(len(shares) if len(shares) > 1 else 1, ray)
     try:
@@ -162,7 +183,7 @@ def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
             if round_index > 0:
                 model = export_policy(network, spec, Path(folder) / 'student.pt')
             new = label_round(model, episodes, config.explore if model else 0.0, config.jobs,
-                              config.seed + round_index, config.ray or None)
+                              config.seed + round_index, config.ray or None, config.teacher)
         save_labels(run_dir / f'labels-{round_index}.npz', new)
         labels.append(new)
         every = tuple(np.concatenate([part[i] for part in labels]) for i in range(3))

@@ -34,3 +34,11 @@ def test_a_run_resumes_after_its_last_round_and_exports_a_loadable_policy(tmp_pa
     assert rounds == [0, 1]
     _, spec, sidecar = load_policy(tmp_path / 'tiny' / 'policy.pt')
     assert spec.version == 3 and sidecar['trained_by'] == 'ccpp-train-scale'
+
+
+def test_a_planner_teacher_names_exactly_its_own_move_best_in_every_state():
+    episodes = round_episodes(ScaleConfig(games=2, families='garden:12,rooms:16'), 1)
+    _, _, scores = label_round(None, episodes, 0.2, 1, 0, teacher='warnsdorff-bt')
+    legal = ~np.isnan(scores)
+    assert (np.nansum(scores, axis=1) == 1.0).all()
+    assert ((scores == 1.0) <= legal).all() and legal.sum(axis=1).min() >= 1
