@@ -72,3 +72,16 @@ def test_both_shipped_ccpp_models_load_and_cover_held_out_games_without_a_bump(n
     results = [play_episode(agent, episode) for episode in thesis_episodes(10, seed=7)]
     assert all(result.bumps == 0 for result in results)
     assert np.mean([result.coverage for result in results]) > 0.95
+
+
+def test_the_robot_scale_model_alone_covers_held_out_gardens_without_a_bump():
+    from ccpp_planner.dqn.observation import MultiScaleObservation
+    from ccpp_planner.game.maps import garden_episodes
+    from ccpp_planner.policies.dqn import default_model
+    model = default_model().parent / 'ccpp_v3_scale.pt'
+    assert model.stat().st_size < 5_000_000
+    network_alone = make_policy('dqn', model=model)
+    assert isinstance(network_alone.observation, MultiScaleObservation)
+    results = [play_episode(network_alone, e) for e in garden_episodes(3, seed=11, size=24)]
+    assert all(result.bumps == 0 for result in results)
+    assert np.mean([result.coverage for result in results]) > 0.95
