@@ -24,6 +24,7 @@ setup(
         'console_scripts': [
             'perception_node = ccpp_perception.perception_node:main',
             'ccpp-perception-bench = ccpp_perception.tools.bench:main',
+            'ccpp-transport-bench = ccpp_perception.tools.transport_bench:main',
             'ccpp-pcd-to-bag = ccpp_perception.tools.pcd_to_bag:main',
         ],
     },
