@@ -80,6 +80,10 @@ def test_perception_node_in_its_own_process_turns_a_zed_cloud_into_a_grid(
     node = INSTALL / 'ccpp_perception' / 'lib' / 'ccpp_perception' / 'perception_node'
     processes.append(subprocess.Popen([str(node)], stdout=subprocess.DEVNULL,
                                       stderr=subprocess.DEVNULL))
+    # The node subscribes once configured; on a cold numba cache its warm-up compiles every
+    # loop first (tens of seconds on a loaded machine).
+    topic = '/zed/zed_node/point_cloud/cloud_registered'
+    assert ros_multiprocess.spin_until(lambda: listener.count_subscribers(topic) > 0, 180.0)
     processes.append(subprocess.Popen(
         [sys.executable, str(HELPERS / 'publish_until_heard.py'), kind,
          '/zed/zed_node/point_cloud/cloud_registered', '30']))

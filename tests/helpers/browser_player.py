@@ -86,8 +86,11 @@ class ScriptedPlayer:
 
     def play(self, page, max_moves: Optional[int] = None) -> List[str]:
         """Start a new game on the page and press keys until it is over; return the keys."""
+        before = page.get_attribute('#board', 'data-token') or ''
         page.click('#new-game')
-        page.wait_for_function("document.getElementById('moves').textContent === '0'")
+        # The board shows the new game once its token is there (not the last game's).
+        page.wait_for_function(
+            f"(document.getElementById('board').dataset.token || '') !== '{before}'")
         keys: List[str] = []
         known, robot = board_states(page)
         self.policy.reset(known, robot, counter(page, 'budget-left'))

@@ -54,6 +54,7 @@ const play = { view: null, queue: Promise.resolve(), timerStart: null, ticker: n
 function showView(view) {
   if (!play.view || play.view.token !== view.token) buildBoard($('board'), view.rows, view.cols);
   play.view = view;
+  $('board').dataset.token = view.token;  // which game the board shows (for scripted players)
   paintKnown($('board'), view.known, view.robot);
   $('map-id').textContent = view.map_id;
   $('budget-left').textContent = view.budget_left;
