@@ -96,7 +96,7 @@ def label_round(model: Path, labeller: str, games: int, map_seed: int, explore: 
     bounds = np.linspace(0, games, jobs + 1).astype(int)
     shares = [(model, labeller, episodes[low:high], explore, seeds[low:high])
               for low, high in zip(bounds[:-1], bounds[1:]) if high > low]
-    fanout = FanOut(len(shares) if len(shares) > 1 else 1, ray)
+    fanout = FanOut(len(shares), ray)
     try:
         parts = fanout.run(label_games, shares)
     finally:

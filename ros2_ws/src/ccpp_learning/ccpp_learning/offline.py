@@ -13,21 +13,23 @@ path that begins at the start.
 """
 
 import io
-from typing import List, Optional, Sequence
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
 
-from ccpp_planner.game.grid import ACTION_STEPS, Cell
+from ccpp_planner.game.coverage_game import reachable_cells
+from ccpp_planner.game.grid import Cell
 from ccpp_planner.game.maps import Episode
 from ccpp_planner.game.search import action_towards
 from ccpp_planner.policies.base import Policy
 
 
-def grid_distances(cells: np.ndarray) -> np.ndarray:
+def grid_distances(cells: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """Return the shortest 4-connected path lengths (int32) between every pair of `cells`.
 
+    Also returns scipy's predecessor matrix, from which `route` reads each shortest path.
     `cells` (N, 2) must be one connected free area. scipy's compiled breadth-first search
     (unweighted Dijkstra) over a sparse grid graph: a 64 x 64 garden takes about a second.
     """
@@ -40,10 +42,19 @@ def grid_distances(cells: np.ndarray) -> np.ndarray:
                 rows += [i, j]
                 cols += [j, i]
     graph = csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(len(cells), len(cells)))
-    distances = shortest_path(graph, method='D', unweighted=True)
+    distances, predecessors = shortest_path(graph, method='D', unweighted=True,
+                                            return_predecessors=True)
     if np.isinf(distances).any():
         raise ValueError('cells are not one connected area')
-    return distances.astype(np.int32)
+    return distances.astype(np.int32), predecessors
+
+
+def route(predecessors: np.ndarray, source: int, target: int) -> List[int]:
+    """Return the cities of a shortest path from `source` to `target`, the source excluded."""
+    path = [target]
+    while path[-1] != source:
+        path.append(int(predecessors[source, path[-1]]))
+    return path[-2::-1]
 
 
 def solve_open_path(distances: np.ndarray, start: int, seconds: float, seed: int = 1) -> List[int]:
@@ -87,44 +98,20 @@ def covering_walk(obstacles: np.ndarray, start: Cell, seconds: float = 10.0) -> 
 
     The walk lists each cell the robot passes, the start excluded; its length is the moves.
     """
-    from ccpp_planner.game.coverage_game import reachable_cells
     cells = np.argwhere(reachable_cells(np.asarray(obstacles, dtype=bool), start))
     first = int(np.flatnonzero((cells == np.asarray(start)).all(axis=1))[0])
-    order = solve_open_path(grid_distances(cells), first, seconds)
-    free = ~np.asarray(obstacles, dtype=bool)
+    distances, predecessors = grid_distances(cells)
+    order = solve_open_path(distances, first, seconds)
     walk: List[Cell] = []
-    here = (int(start[0]), int(start[1]))
-    visited = {here}
+    here, visited = first, {first}
     for city in order[1:]:
-        target = (int(cells[city, 0]), int(cells[city, 1]))
-        if target in visited:
+        if city in visited:
             continue  # passed on the way to an earlier city
-        for cell in _shortest_route(free, here, target):
-            walk.append(cell)
-            visited.add(cell)
-        here = target
+        for step in route(predecessors, here, city):
+            walk.append((int(cells[step, 0]), int(cells[step, 1])))
+            visited.add(step)
+        here = city
     return walk
-
-
-def _shortest_route(free: np.ndarray, source: Cell, target: Cell) -> List[Cell]:
-    """Return a shortest 4-connected route from `source` to `target`, the source excluded."""
-    from collections import deque
-    rows, cols = free.shape
-    parent = {source: source}
-    queue = deque([source])
-    while queue:
-        cell = queue.popleft()
-        if cell == target:
-            break
-        for d_row, d_col in ACTION_STEPS.tolist():
-            nxt = (cell[0] + d_row, cell[1] + d_col)
-            if 0 <= nxt[0] < rows and 0 <= nxt[1] < cols and free[nxt] and nxt not in parent:
-                parent[nxt] = cell
-                queue.append(nxt)
-    route = [target]
-    while route[-1] != source:
-        route.append(parent[route[-1]])
-    return route[-2::-1]
 
 
 class OfflineTour(Policy):

@@ -138,7 +138,7 @@ def label_round(model: Optional[Path], episodes: List[Episode], explore: float, 
     shares = [(str(model) if model else None, episodes[j::jobs], explore, seeds[j::jobs],
                teacher)
               for j in range(jobs) if episodes[j::jobs]]
-    fanout = FanOut(len(shares) if len(shares) > 1 else 1, ray)
+    fanout = FanOut(len(shares), ray)
     try:
         parts = fanout.run(label_share, shares)
     finally:

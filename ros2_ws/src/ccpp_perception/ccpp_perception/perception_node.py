@@ -59,8 +59,10 @@ class PerceptionNode(ManagedNode):
 
     def configure(self) -> None:
         """Build (and warm up) the pipeline, the publishers and the cloud subscription."""
-        self.pipeline = ObstacleGridPipeline(pipeline_config(self.params,
-                                                             self.pipeline_parameters))
+        frames = self.params.mount_check_frames
+        self.recent_planes: Deque[np.ndarray] = deque(maxlen=frames)
+        self.recent_fallbacks: Deque[bool] = deque(maxlen=frames)
+        self.use_pipeline(pipeline_config(self.params, self.pipeline_parameters))
         self.pipeline.warm_up()
         self.clouds_received = 0
         self.clouds_rejected = 0
@@ -70,9 +72,6 @@ class PerceptionNode(ManagedNode):
         self.last_rejection_log = -1e9
         self.last_result: Optional[GridResult] = None
         self.fallbacks = 0
-        frames = self.params.mount_check_frames
-        self.recent_planes: Deque[np.ndarray] = deque(maxlen=frames)
-        self.recent_fallbacks: Deque[bool] = deque(maxlen=frames)
         self.mount_check: Optional[MountCheck] = None
         self.last_mount_warning = -1e9
         self.mount_warnings: List[str] = []
@@ -104,6 +103,16 @@ class PerceptionNode(ManagedNode):
 
     def cleaned_up(self) -> None:
         self.pipeline = None
+
+    def use_pipeline(self, config: PipelineConfig) -> None:
+        """Run clouds through a pipeline of `config` from now on.
+
+        Ground planes fitted under another mounting say nothing of this one: the mount check
+        starts over.
+        """
+        self.pipeline = ObstacleGridPipeline(config)
+        self.recent_planes.clear()
+        self.recent_fallbacks.clear()
 
     def on_cloud(self, raw: bytes) -> None:
         if not self.active or self.pipeline is None:
@@ -151,7 +160,7 @@ class PerceptionNode(ManagedNode):
                 abs(getattr(mount, a) - getattr(current, a)) < 1e-6
                 for a in ('x', 'y', 'z', 'roll', 'pitch', 'yaw')):
             return
-        self.pipeline = ObstacleGridPipeline(replace(self.pipeline.config, mount=mount))
+        self.use_pipeline(replace(self.pipeline.config, mount=mount))
         self.mount_source = 'tf'
         self.get_logger().info(
             f'camera mounting from TF: x={mount.x:.3f} y={mount.y:.3f} z={mount.z:.3f} '
@@ -201,7 +210,7 @@ class PerceptionNode(ManagedNode):
         """Put a new camera mounting in force (topics and frames are read-only)."""
         self.params = params
         if self.pipeline is not None:
-            self.pipeline = ObstacleGridPipeline(pipeline_config(params, self.pipeline.config))
+            self.use_pipeline(pipeline_config(params, self.pipeline.config))
             self.mount_source = 'parameters'  # until TF, where it is used, says otherwise
         self.get_logger().info(f'parameters changed: {", ".join(sorted(changed))}')
 
@@ -209,7 +218,7 @@ class PerceptionNode(ManagedNode):
         """Rebuild the pipeline with the changed settings."""
         self.pipeline_parameters = config
         if self.pipeline is not None:
-            self.pipeline = ObstacleGridPipeline(config)
+            self.use_pipeline(config)
         self.get_logger().info(f'parameters changed: {", ".join(sorted(changed))}')
 
     def reject(self, kind: str, detail: str) -> None:

@@ -62,6 +62,14 @@ class CameraMount:
         """Return the camera origin in base_link."""
         return np.array([self.x, self.y, self.z])
 
+    @classmethod
+    def from_pose(cls, rotation: np.ndarray, translation: np.ndarray) -> 'CameraMount':
+        """Return the mounting of a camera pose in base_link (the inverse of rotation())."""
+        from scipy.spatial.transform import Rotation
+        yaw, pitch, roll = Rotation.from_matrix(rotation).as_euler('ZYX')
+        return cls(float(translation[0]), float(translation[1]), float(translation[2]),
+                   float(roll), float(pitch), float(yaw))
+
 
 @dataclass
 class PipelineConfig:
@@ -376,25 +384,16 @@ def check_mount(plane: np.ndarray, mount: CameraMount) -> MountCheck:
     """Compare a fitted ground plane in base_link (a, b, c, d; c > 0) with the mounting's z = 0.
 
     The ground cannot tell yaw, nor x and y: the estimate rotates the mounting by the smallest
-    rotation that takes the fitted normal to z (Rodrigues) and shifts it up by the plane's
-    offset, so a user can copy its camera_z, camera_pitch and camera_roll.
+    rotation that takes the fitted normal to z and shifts it up by the plane's offset, so a user
+    can copy its camera_z, camera_pitch and camera_roll.
     """
+    from scipy.spatial.transform import Rotation
     normal = np.asarray(plane[:3], dtype=float)
     scale = np.linalg.norm(normal)
     normal, offset = normal / scale, float(plane[3]) / scale
     tilt = math.acos(min(1.0, max(-1.0, normal[2])))
-    axis = np.cross(normal, [0.0, 0.0, 1.0])
-    sine = np.linalg.norm(axis)
-    correction = np.eye(3)
-    if sine > 1e-12:
-        k = axis / sine
-        skew = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-        correction = np.eye(3) + sine * skew + (1 - normal[2]) * skew @ skew
-    rotation = correction @ mount.rotation()
-    translation = correction @ mount.translation() + np.array([0.0, 0.0, offset])
-    pitch = math.asin(max(-1.0, min(1.0, -rotation[2, 0])))
-    roll = math.atan2(rotation[2, 1], rotation[2, 2])
-    yaw = math.atan2(rotation[1, 0], rotation[0, 0])
-    estimate = CameraMount(float(translation[0]), float(translation[1]), float(translation[2]),
-                           roll, pitch, yaw)
-    return MountCheck(tilt, -offset / normal[2], estimate)
+    # For one pair of vectors, align_vectors returns the smallest rotation between them.
+    correction = Rotation.align_vectors([[0.0, 0.0, 1.0]], [normal])[0].as_matrix()
+    estimate = CameraMount.from_pose(correction @ mount.rotation(),
+                                     correction @ mount.translation() + [0.0, 0.0, offset])
+    return MountCheck(tilt, float(-offset / normal[2]), estimate)

@@ -4,10 +4,9 @@ On a ROS 2 install, tf2_ros's Buffer and TransformListener answer the lookup. Wh
 absent (ROS 2 from PyPI wheels), `StaticTransforms` keeps what /tf_static says, which is where a
 camera mounting lives (robot_state_publisher publishes fixed joints there), and composes the
 chain from the cloud's frame up to base_frame. Rotations follow REP-103; the mounting comes back
-as a CameraMount (x, y, z, roll, pitch, yaw with R = Rz Ry Rx).
+as a CameraMount (CameraMount.from_pose).
 """
 
-import math
 from typing import Dict, Optional, Tuple
 
 import numpy as np
@@ -16,20 +15,9 @@ from ccpp_perception.pipeline import CameraMount
 
 
 def quaternion_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
-    """Return the rotation matrix of a unit quaternion (x, y, z, w)."""
-    norm = math.sqrt(x * x + y * y + z * z + w * w)
-    x, y, z, w = x / norm, y / norm, z / norm, w / norm
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-def mount_of(rotation: np.ndarray, translation: np.ndarray) -> CameraMount:
-    """Return the CameraMount of a camera pose in base_frame (R = Rz(yaw) Ry(pitch) Rx(roll))."""
-    pitch = math.asin(max(-1.0, min(1.0, -rotation[2, 0])))
-    return CameraMount(float(translation[0]), float(translation[1]), float(translation[2]),
-                       math.atan2(rotation[2, 1], rotation[2, 2]), pitch,
-                       math.atan2(rotation[1, 0], rotation[0, 0]))
+    """Return the rotation matrix of a quaternion (x, y, z, w), normalised first."""
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_quat([x, y, z, w]).as_matrix()
 
 
 class StaticTransforms:
@@ -88,11 +76,12 @@ class TfMount:
         """Return the camera frame's pose in base_frame, or None while TF does not know it."""
         if self.static is not None:
             found = self.static.lookup(base_frame, camera_frame)
-            return None if found is None else mount_of(*found)
+            return None if found is None else CameraMount.from_pose(*found)
         from rclpy.time import Time
         try:
             t = self.buffer.lookup_transform(base_frame, camera_frame, Time()).transform
         except Exception:  # tf2's LookupException, ConnectivityException, ExtrapolationException
             return None
         r, v = t.rotation, t.translation
-        return mount_of(quaternion_matrix(r.x, r.y, r.z, r.w), np.array([v.x, v.y, v.z]))
+        return CameraMount.from_pose(quaternion_matrix(r.x, r.y, r.z, r.w),
+                                     np.array([v.x, v.y, v.z]))

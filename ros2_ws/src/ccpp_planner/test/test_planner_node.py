@@ -91,12 +91,8 @@ def test_every_kind_of_planner_covers_a_small_grid_world_without_entering_an_obs
 
 @pytest.mark.slow
 def test_keep_out_zones_of_the_parameters_and_of_a_mask_are_never_entered_nor_owed(ros):
-    from nav_msgs.msg import OccupancyGrid
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     obstacles = np.zeros((6, 6), dtype=bool)
     world = GridWorld(ros, obstacles, start=(0, 0))
-    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
     mask = OccupancyGrid()
     mask.header.frame_id = 'odom'
     mask.info.resolution, mask.info.width, mask.info.height = 0.25, 12, 12  # finer than cells
@@ -104,14 +100,14 @@ def test_keep_out_zones_of_the_parameters_and_of_a_mask_are_never_entered_nor_ow
     cells = np.zeros((12, 12), dtype=np.int8)
     cells[1, 9] = 100  # x 2.25..2.5, y 0.25..0.5: coverage cell (5, 4), odom row 0 at +y
     mask.data = cells.ravel().tolist()
-    publisher = ros.node('mask_server').create_publisher(OccupancyGrid, 'keepout_mask', latched)
+    publisher = ros.node('mask_server').create_publisher(OccupancyGrid, 'keepout_mask', LATCHED)
     publisher.publish(mask)
     # x 1.1..1.4, y 1.1..1.4: coverage cell (3, 2).
     node = planner(ros, autostart=True, keepout_zones='[[[1.1, 1.1], [1.4, 1.1], [1.4, 1.4], '
                    '[1.1, 1.4]]]', keepout_mask_topic='keepout_mask')
     maps = []
     ros.node('map_listener').create_subscription(OccupancyGrid, 'coverage_map', maps.append,
-                                                 latched)
+                                                 LATCHED)
     assert run(ros, world, node, until=lambda: node.run.state == RunState.DONE,
                limit=90.0), node.run.reason
     assert node.run.reason == 'complete'
@@ -166,12 +162,8 @@ def test_the_lifecycle_services_configure_activate_deactivate_and_clean_up_the_p
 
 
 def test_a_prior_map_in_the_map_frame_bounds_the_area_and_one_in_another_frame_is_refused(ros):
-    from nav_msgs.msg import OccupancyGrid
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
     node = planner(ros, prior_map_topic='prior_map')
-    publisher = ros.node('map_server').create_publisher(OccupancyGrid, 'prior_map', latched)
+    publisher = ros.node('map_server').create_publisher(OccupancyGrid, 'prior_map', LATCHED)
     prior = OccupancyGrid()
     prior.header.frame_id = 'map'  # not map_frame (odom): refused, with the reason
     prior.info.resolution, prior.info.width, prior.info.height = 0.1, 25, 30  # 2.5 x 3 m

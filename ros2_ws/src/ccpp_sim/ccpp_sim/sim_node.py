@@ -82,7 +82,7 @@ class SimNode(Node):
     def follow_cmd_vel(self) -> None:
         """Subscribe to cmd_vel with the type its publishers use: Twist or TwistStamped."""
         name = self.resolve_topic_name('cmd_vel')
-        types = {t for info in self.get_publishers_info_by_topic(name) for t in [info.topic_type]}
+        types = {info.topic_type for info in self.get_publishers_info_by_topic(name)}
         wanted = (TwistStamped if types == {'geometry_msgs/msg/TwistStamped'} else
                   Twist if types == {'geometry_msgs/msg/Twist'} else self.command_type)
         if len(types) > 1:

@@ -174,9 +174,11 @@ class CoverageMap:
     def forbidden_by_polygons(self, polygons: Sequence[Sequence[Sequence[float]]]) -> np.ndarray:
         """Return which cells any part of a keep-out polygon ([[x, y], ...] in metres) overlaps.
 
-        Each polygon is drawn on a grid four times finer than the cells (even-odd rule at the
-        fine cells' centres), its vertices included, and that grid decides by the any-part rule.
+        Each polygon is drawn on a grid four times finer than the cells (the map loader's
+        even-odd rule at the fine cells' centres), its vertices included, and that grid decides
+        by the any-part rule.
         """
+        from ccpp_planner.game.maps import inside_polygon
         forbidden = np.zeros((self.rows, self.cols), dtype=bool)
         fine = self.cell_size / 4.0
         for polygon in polygons:
@@ -187,15 +189,8 @@ class CoverageMap:
             low = vertices.min(axis=0) - fine
             high = vertices.max(axis=0) + fine
             width, height = np.ceil((high - low) / fine).astype(int)
-            x = low[0] + (np.arange(width) + 0.5) * fine
-            y = low[1] + (np.arange(height) + 0.5) * fine
-            gx, gy = np.meshgrid(x, y)
-            inside = np.zeros(gx.shape, dtype=bool)
-            for (x0, y0), (x1, y1) in zip(vertices, np.roll(vertices, -1, axis=0)):
-                if y0 == y1:
-                    continue
-                crosses = (y0 <= gy) != (y1 <= gy)
-                inside ^= crosses & (gx < x0 + (gy - y0) * (x1 - x0) / (y1 - y0))
+            # Fine-grid (row, col) coordinates: rows along y, as an OccupancyGrid's.
+            inside = inside_polygon(((vertices - low) / fine)[:, ::-1], height, width)
             for vx, vy in vertices:  # a sliver thinner than the fine grid still counts
                 inside[min(int((vy - low[1]) / fine), height - 1),
                        min(int((vx - low[0]) / fine), width - 1)] = True
