@@ -25,6 +25,7 @@ setup(
             'perception_node = ccpp_perception.perception_node:main',
             'ccpp-perception-bench = ccpp_perception.tools.bench:main',
             'ccpp-transport-bench = ccpp_perception.tools.transport_bench:main',
+            'ccpp-perception-scenes = ccpp_perception.tools.real_scenes:main',
             'ccpp-pcd-to-bag = ccpp_perception.tools.pcd_to_bag:main',
         ],
     },

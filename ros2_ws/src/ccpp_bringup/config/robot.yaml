@@ -25,6 +25,7 @@
     voxel_size: 0.05  # Edge of the voxel grid cells.
     outlier_neighbours: 8  # k of the statistical outlier removal (neighbours per point).
     outlier_std_ratio: 1.0  # A point is an outlier when its mean neighbour distance exceeds mean + ratio x std.
+    outlier_keep_points: 4  # A voxel of at least this many points is never an outlier (0: the PCL rule alone).
     ground_threshold: 0.04  # RANSAC inlier distance to the ground plane.
     ground_max_tilt: 0.35  # Largest angle (rad) between the ground normal and base_link z.
     ground_search_height: 0.25  # Only points within this height of the mounting ground plane are ground candidates.
@@ -33,6 +34,7 @@
     ground_tolerance: 0.05  # Points within this height of the ground plane are ground.
     obstacle_min_height: 0.08  # Points higher than this above the ground (and not above max) are obstacles.
     obstacle_max_height: 0.6  # The robot height: points above it do not block the robot.
+    obstacle_min_points: 3  # Points (before the voxel grid) an obstacle cell needs in its obstacle voxels.
     grid_resolution: 0.1  # Edge of an occupancy grid cell.
     grid_size: 8.0  # Side of the square grid, centred on base_link.
     seed: 0  # Seed of the RANSAC sampler (repeatable grids).

@@ -55,7 +55,9 @@ class ScaleConfig:
     'KIND:SIZE list of the map families labelled.'
     teacher: str = 'privileged-rollout'
     ('Who labels: privileged-rollout (warnsdorff-bt played to the end on the true map after each '
-     'move) or warnsdorff-bt (its own move, from what the robot knows).')
+     "move) or a registered planner (its own move, from what the robot knows); per size as "
+     "'NAME@SIDE,...,NAME': the first whose SIDE is at least the map's longer side, the last "
+     "for the rest (warnsdorff-rollout@10,warnsdorff-bt).")
     explore: float = 0.05
     epochs: int = 8
     learning_rate: float = 3e-4
@@ -76,6 +78,16 @@ def round_episodes(config: ScaleConfig, round_index: int) -> List[Episode]:
         seed = 1000 + 100 * round_index + number
         episodes.extend(parse_map_spec(f'{kind}:{per_family}:{seed}:{size}'))
     return episodes[:config.games] if len(episodes) > config.games else episodes
+
+
+def teacher_for(spec: str, shape: Sequence[int]) -> str:
+    """Return the teacher `spec` names for a map of `shape` ('NAME@SIDE,...,NAME')."""
+    choices = [part.strip() for part in spec.split(',') if part.strip()]
+    for choice in choices:
+        name, _, side = choice.partition('@')
+        if not side or max(shape) <= int(side):
+            return name
+    return choices[-1].partition('@')[0]
 
 
 def teacher_scores(teacher, known: np.ndarray, robot, left: int) -> np.ndarray:
@@ -102,8 +114,9 @@ def label_share(model: Optional[str], episodes: Sequence[Episode], explore: floa
         rng = np.random.default_rng(seed)
         driver = (make_policy('dqn+safety', model=Path(model)) if model
                   else make_policy('warnsdorff-bt'))
-        teacher = (RolloutTeacher(episode.obstacles) if teacher_name == 'privileged-rollout'
-                   else make_policy(teacher_name))
+        name = teacher_for(teacher_name, episode.obstacles.shape)
+        teacher = (RolloutTeacher(episode.obstacles) if name == 'privileged-rollout'
+                   else make_policy(name))
         rows, cols = episode.obstacles.shape
         game = CoverageGames(1, rows, cols)
         game.reset_game(0, episode.obstacles, episode.start, episode.budget)

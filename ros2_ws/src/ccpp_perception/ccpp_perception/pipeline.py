@@ -8,9 +8,13 @@ Stages, each timed:
 2. ``voxel_grid``: one centroid per occupied voxel, the voxel lattice anchored half a voxel below
    the cropped cloud's smallest corner as open3d's voxel_down_sample anchors it;
 3. ``outlier_removal``: PCL's StatisticalOutlierRemoval rule on the centroids, with exact k nearest
-   neighbours searched on the voxel lattice (larger buckets for the isolated ones);
+   neighbours searched on the voxel lattice (larger buckets for the isolated ones); a voxel
+   holding at least ``outlier_keep_points`` points is kept whatever its neighbours: a flying
+   pixel is one point, while a chair leg or a wheel's rim seen by the camera is many pixels in
+   the same voxel with few voxels around it, the very shape the rule deletes;
 4. ``ground``: RANSAC plane fit with a tilt limit, falling back to the mounting's ground plane;
-5. ``projection``: classification into ground and obstacles by height, projected onto the grid.
+5. ``projection``: classification into ground and obstacles by height, projected onto the grid;
+   an obstacle cell needs ``obstacle_min_points`` points in its obstacle voxels.
 
 Stages 1 to 3 and RANSAC's scoring are loops compiled with numba (ccpp_perception.voxels): as
 numpy expressions over the 0.9 M points of an HD720 cloud the first two took twice the frame
@@ -85,6 +89,8 @@ class PipelineConfig:
         8, 'k of the statistical outlier removal (neighbours per point).')
     outlier_std_ratio: float = parameter(
         1.0, 'A point is an outlier when its mean neighbour distance exceeds mean + ratio x std.')
+    outlier_keep_points: int = parameter(
+        4, 'A voxel of at least this many points is never an outlier (0: the PCL rule alone).')
     ground_threshold: float = parameter(0.04, 'RANSAC inlier distance to the ground plane.')
     ground_max_tilt: float = parameter(
         0.35, 'Largest angle (rad) between the ground normal and base_link z.')
@@ -99,6 +105,8 @@ class PipelineConfig:
         0.08, 'Points higher than this above the ground (and not above max) are obstacles.')
     obstacle_max_height: float = parameter(
         0.6, 'The robot height: points above it do not block the robot.')
+    obstacle_min_points: int = parameter(
+        3, 'Points (before the voxel grid) an obstacle cell needs in its obstacle voxels.')
     grid_resolution: float = parameter(0.1, 'Edge of an occupancy grid cell.')
     grid_size: float = parameter(8.0, 'Side of the square grid, centred on base_link.')
     seed: int = parameter(0, 'Seed of the RANSAC sampler (repeatable grids).')
@@ -123,6 +131,7 @@ class GridResult:
     ground_plane: np.ndarray
     ground_source: str
     obstacle_points: np.ndarray
+    'Centroids of the obstacle voxels (M, 3), the cells with too few points included.'
     stage_seconds: Dict[str, float]
 
 
@@ -194,15 +203,17 @@ class ObstacleGridPipeline:
         lap('crop')
 
         centroids = self.voxelize(cropped, bound)
+        counts = self._counts[:len(centroids)].copy()
         lap('voxel_grid')
 
-        centroids = self.remove_outliers(centroids)
+        kept = self.remove_outliers(centroids, counts)
+        centroids, counts = centroids[kept], counts[kept]
         lap('outlier_removal')
 
         plane, source = self.fit_ground(centroids)
         lap('ground')
 
-        grid, obstacles = self.project(centroids, plane)
+        grid, obstacles = self.project(centroids, plane, counts)
         lap('projection')
         return GridResult(grid, plane, source, obstacles, times)
 
@@ -257,19 +268,24 @@ class ObstacleGridPipeline:
                                      self._sums, self._counts, self._cells)
         return self._sums[:self._used] / self._counts[:self._used, None]
 
-    def remove_outliers(self, centroids: np.ndarray) -> np.ndarray:
-        """Statistical outlier removal with PCL's rule, on the centroids voxelize returned.
+    def remove_outliers(self, centroids: np.ndarray,
+                        counts: Optional[np.ndarray] = None) -> np.ndarray:
+        """Return which of the centroids voxelize returned are kept (a boolean mask).
 
         PCL's StatisticalOutlierRemoval keeps a point whose mean distance to its k nearest
         neighbours (itself excluded) is at most mean + std_ratio x std of that distance over the
-        cloud (sample standard deviation). Clouds of k points or fewer are kept whole.
+        cloud (sample standard deviation). Clouds of k points or fewer are kept whole. With the
+        voxels' point `counts`, a voxel of outlier_keep_points points or more is kept too.
         """
         c = self.config
         mean_distance = self.mean_neighbour_distances(centroids)
         if mean_distance is None:
-            return centroids
+            return np.ones(len(centroids), dtype=bool)
         limit = mean_distance.mean() + c.outlier_std_ratio * mean_distance.std(ddof=1)
-        return centroids[mean_distance <= limit]
+        kept = mean_distance <= limit
+        if counts is not None and c.outlier_keep_points > 0:
+            kept |= counts >= c.outlier_keep_points
+        return kept
 
     def mean_neighbour_distances(self, centroids: np.ndarray) -> Optional[np.ndarray]:
         """Return each centroid's mean distance to its k nearest others; None for k or fewer.
@@ -335,8 +351,13 @@ class ObstacleGridPipeline:
             return mounting, 'mounting'
         return np.append(normal, -normal @ centre), 'ransac'
 
-    def project(self, centres: np.ndarray, plane: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-        """Classify points by height above the plane and project them onto the grid."""
+    def project(self, centres: np.ndarray, plane: np.ndarray,
+                counts: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray]:
+        """Classify voxels by height above the plane and project them onto the grid.
+
+        `counts` are the voxels' points: an obstacle cell needs obstacle_min_points of them
+        (without counts, one voxel makes an obstacle cell).
+        """
         c = self.config
         height = centres @ plane[:3] + plane[3]
         ground = np.abs(height) <= c.ground_tolerance
@@ -348,7 +369,12 @@ class ObstacleGridPipeline:
         keep = inside & ground
         grid[rows[keep], cols[keep]] = GROUND
         keep = inside & obstacle
-        grid[rows[keep], cols[keep]] = OBSTACLE
+        flat = rows[keep] * self.cells + cols[keep]
+        if counts is None:
+            grid.reshape(-1)[flat] = OBSTACLE
+        else:
+            points = np.bincount(flat, weights=counts[keep], minlength=self.cells ** 2)
+            grid.reshape(-1)[points >= max(1, c.obstacle_min_points)] = OBSTACLE
         return grid, centres[obstacle]
 
 

@@ -245,3 +245,35 @@ def test_after_warm_up_no_cloud_layout_compiles_anything_on_its_first_frame(step
                       step * width)
     pipeline.process(points[0] if height == 1 else points)
     assert {loop.__name__: len(loop.signatures) for loop in loops} == compiled
+
+
+def pole_points(x, y, top, radius=0.01, step=0.004, camera_z=0.5):
+    """Return camera-frame points on a thin upright pole (a chair leg, a spoke), densely seen."""
+    angles = np.linspace(0.0, np.pi, 6)  # the half the camera sees
+    zs = np.arange(0.0, top, step)
+    a, z = np.meshgrid(angles, zs)
+    return np.stack([x - radius * np.sin(a.ravel()), y + radius * np.cos(a.ravel()),
+                     z.ravel() - camera_z], axis=1)
+
+
+def test_a_thin_pole_seen_densely_stays_an_obstacle_where_the_pcl_rule_deletes_it():
+    # One voxel wide: its voxels have two neighbours each, the shape the statistical rule
+    # calls outliers, yet every voxel holds dozens of points.
+    cloud = np.concatenate([ground_patch(), pole_points(2.05, 0.35, 0.5)])
+    config = level_camera()
+    kept = ObstacleGridPipeline(config).process(cloud).grid
+    assert kept[cell(config, 2.05, 0.35)] == OBSTACLE
+    pcl = ObstacleGridPipeline(level_camera(outlier_keep_points=0)).process(cloud).grid
+    assert pcl[cell(config, 2.05, 0.35)] != OBSTACLE
+
+
+def test_a_cell_with_fewer_obstacle_points_than_the_minimum_stays_free():
+    config = level_camera()
+    # Two stray points 20 cm up over the ground, in the same cell, next to a real box.
+    strays = np.array([[1.52, -0.52, 0.2 - 0.5], [1.56, -0.55, 0.22 - 0.5]])
+    cloud = np.concatenate([ground_patch(), box_points(2.0, 2.3, 0.4, 0.7, 0.4), strays])
+    grid = ObstacleGridPipeline(level_camera(outlier_keep_points=1)).process(cloud).grid
+    assert grid[cell(config, 1.55, -0.55)] == GROUND
+    assert grid[cell(config, 2.0, 0.5)] == OBSTACLE
+    one = ObstacleGridPipeline(level_camera(outlier_keep_points=1, obstacle_min_points=1))
+    assert one.process(cloud).grid[cell(config, 1.55, -0.55)] == OBSTACLE

@@ -70,8 +70,9 @@ def time_frames(name: str, frames: Sequence[np.ndarray], config: PipelineConfig,
             stages.setdefault('grid_message', []).append(done - produced)
             totals.append(done - began)
         began = time.perf_counter()
-        reference = reference_grid(frame[..., :3], config)
+        reference_grid(frame[..., :3], config, counting=False)  # open3d's calls alone
         reference_times.append(time.perf_counter() - began)
+        reference = reference_grid(frame[..., :3], config)
         ious.append(obstacle_iou(result.grid, reference))
         uncropped_ious.append(obstacle_iou(result.grid, reference_grid(frame[..., :3], config,
                                                                        crop=False)))

@@ -6,6 +6,11 @@ projection, with the same parameters, crop box and classification as ObstacleGri
 The crop matters for the comparison: the outlier filter's threshold is a statistic over the whole
 cloud, so voxels beyond the grid (up to max_range) would change which voxels inside it survive.
 `crop=False` gives the uncropped variant, which the benchmark reports too.
+
+The pipeline's two rules beyond PCL's are applied here as well, with numpy: a voxel of
+outlier_keep_points points survives the outlier filter, and an obstacle cell needs
+obstacle_min_points points (voxel_down_sample does not say how many points a voxel holds, so they
+are counted from the points' voxel keys, on the lattice voxel_down_sample anchors).
 """
 
 import numpy as np
@@ -13,8 +18,13 @@ import numpy as np
 from ccpp_perception.pipeline import crop_box, GROUND, OBSTACLE, PipelineConfig, UNSEEN
 
 
-def reference_grid(points: np.ndarray, config: PipelineConfig, crop: bool = True) -> np.ndarray:
-    """Return the occupancy grid of the open3d reference pipeline for camera-frame points."""
+def reference_grid(points: np.ndarray, config: PipelineConfig, crop: bool = True,
+                   counting: bool = True) -> np.ndarray:
+    """Return the occupancy grid of the open3d reference pipeline for camera-frame points.
+
+    counting=False leaves out the two point-count rules: open3d's calls alone, which the
+    benchmark times.
+    """
     import open3d as o3d
     c = config
     xyz = points.reshape(-1, 3).astype(np.float64)
@@ -25,10 +35,32 @@ def reference_grid(points: np.ndarray, config: PipelineConfig, crop: bool = True
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(base))
     if crop:
         cloud = cloud.crop(o3d.geometry.AxisAlignedBoundingBox(*crop_box(c)))
+    raw = np.asarray(cloud.points)
     cloud = cloud.voxel_down_sample(c.voxel_size)
-    cloud, _ = cloud.remove_statistical_outlier(nb_neighbors=c.outlier_neighbours,
-                                                std_ratio=c.outlier_std_ratio)
-    pts = np.asarray(cloud.points)
+    if not counting:
+        cloud, _ = cloud.remove_statistical_outlier(nb_neighbors=c.outlier_neighbours,
+                                                    std_ratio=c.outlier_std_ratio)
+        return project(np.asarray(cloud.points), np.ones(len(cloud.points)), cloud, c, 1)
+    anchor = raw.min(axis=0) - 0.5 * c.voxel_size if len(raw) else np.zeros(3)
+    keys, point_counts = np.unique(np.floor((raw - anchor) / c.voxel_size).astype(np.int64),
+                                   axis=0, return_counts=True)
+    centres = np.asarray(cloud.points)
+    lookup = {tuple(key): count for key, count in zip(keys, point_counts)}
+    counts = np.array([lookup.get(tuple(key), 1) for key in
+                       np.floor((centres - anchor) / c.voxel_size).astype(np.int64)])
+    _, kept = cloud.remove_statistical_outlier(nb_neighbors=c.outlier_neighbours,
+                                               std_ratio=c.outlier_std_ratio)
+    survive = np.zeros(len(centres), dtype=bool)
+    survive[np.asarray(kept, dtype=np.int64)] = True
+    if c.outlier_keep_points > 0:
+        survive |= counts >= c.outlier_keep_points
+    cloud = cloud.select_by_index(np.flatnonzero(survive))
+    return project(np.asarray(cloud.points), counts[survive], cloud, c, c.obstacle_min_points)
+
+
+def project(pts: np.ndarray, counts: np.ndarray, cloud, c: PipelineConfig,
+            min_points: int) -> np.ndarray:
+    """Fit the ground with open3d's segment_plane and project the voxels onto the grid."""
     near_ground = np.abs(pts[:, 2]) <= c.ground_search_height
     plane = np.array([0.0, 0.0, 1.0, 0.0])
     if near_ground.sum() >= c.ground_min_voxels:
@@ -46,7 +78,9 @@ def reference_grid(points: np.ndarray, config: PipelineConfig, crop: bool = True
     ground = inside & (np.abs(height) <= c.ground_tolerance)
     grid[rows[ground], cols[ground]] = GROUND
     obstacle = inside & (height > c.obstacle_min_height) & (height <= c.obstacle_max_height)
-    grid[rows[obstacle], cols[obstacle]] = OBSTACLE
+    points = np.bincount(rows[obstacle] * cells + cols[obstacle], weights=counts[obstacle],
+                         minlength=cells * cells)
+    grid.reshape(-1)[points >= max(1, min_points)] = OBSTACLE
     return grid
 
 
