@@ -13,6 +13,7 @@ import sys
 from typing import Dict
 
 from ccpp_common.parameters import markdown_table, yaml_defaults
+from ccpp_perception.lawn import LawnConfig
 from ccpp_perception.parameters import PerceptionParameters
 from ccpp_perception.pipeline import PipelineConfig
 from ccpp_planner.parameters import PlannerParameters
@@ -22,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / 'ros2_ws' / 'src'
 NODES = (
     ('planner_node', 'ccpp_planner', (PlannerParameters,)),
-    ('perception_node', 'ccpp_perception', (PerceptionParameters, PipelineConfig)),
+    ('perception_node', 'ccpp_perception', (PerceptionParameters, PipelineConfig, LawnConfig)),
     ('sim_node', 'ccpp_sim', (SimParameters,)),
 )
 

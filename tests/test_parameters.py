@@ -15,6 +15,7 @@ import yaml
 from ccpp_common.parameters import parameter_fields
 from ccpp_perception.parameters import PerceptionParameters
 from ccpp_perception.perception_node import PerceptionNode
+from ccpp_perception.lawn import LawnConfig
 from ccpp_perception.pipeline import PipelineConfig
 from ccpp_planner.parameters import PlannerParameters
 from ccpp_planner.planner_node import PlannerNode
@@ -32,7 +33,7 @@ def test_the_yaml_defaults_and_the_parameter_docs_are_generated_from_the_datacla
 def test_every_yaml_default_is_the_dataclass_default():
     for node, package, types in (('planner_node', 'ccpp_planner', (PlannerParameters,)),
                                  ('perception_node', 'ccpp_perception',
-                                  (PerceptionParameters, PipelineConfig))):
+                                  (PerceptionParameters, PipelineConfig, LawnConfig))):
         loaded = yaml.safe_load((SRC / package / 'config' / f'{node}.yaml').read_text())
         values = loaded[f'/**/{node}']['ros__parameters']
         expected = {spec.name: spec.default for t in types for spec in parameter_fields(t)}
@@ -87,8 +88,8 @@ def test_every_perception_and_sim_parameter_set_at_run_time_takes_effect_or_is_r
     perception = ros.add(PerceptionNode(context=ros.context))
     sim = ros.add(SimNode(context=ros.context))
     for node, types, values in (
-            (perception, (PerceptionParameters, PipelineConfig),
-             lambda: (perception.params, perception.pipeline.config)),
+            (perception, (PerceptionParameters, PipelineConfig, LawnConfig),
+             lambda: (perception.params, perception.pipeline.config, perception.lawn_config)),
             (sim, (SimParameters,), lambda: (sim.params,))):
         for spec in (spec for t in types for spec in parameter_fields(t)):
             value = live_value(spec)

@@ -40,6 +40,14 @@ class PerceptionParameters:
                                  read_only=True)
     grid_topic: str = parameter('perception/occupancy_grid', 'OccupancyGrid output topic',
                                 read_only=True)
+    lawn_grid_topic: str = parameter(
+        'perception/lawn_grid', 'OccupancyGrid of the ground by colour (0 lawn, 100 not lawn, '
+        '-1 no ground seen), beside the obstacle grid; with classify_lawn and a cloud with rgb',
+        read_only=True)
+    publish_class_clouds: bool = parameter(
+        False, 'also publish the sampled points of each class (perception/class_points/lawn, '
+        '/not_lawn and /obstacle, PointCloud2 in base_frame), as the source thesis has',
+        read_only=True)
     base_frame: str = parameter('base_link', 'frame of the output grid (REP-105)',
                                 read_only=True)
     publish_obstacle_points: bool = parameter(

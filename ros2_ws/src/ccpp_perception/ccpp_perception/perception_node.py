@@ -4,13 +4,16 @@ Subscribes to the ZED wrapper's registered cloud with best-effort QoS (which mat
 and reliable publishers), takes the raw CDR bytes and reads them in place with
 ccpp_perception.cloud_cdr (rclpy's deserialisation of a 14.7 MB cloud is several times slower, and
 rosbags' copies the points), runs ObstacleGridPipeline and publishes a
-nav_msgs/OccupancyGrid stamped with the cloud's stamp. Clouds it cannot use are dropped with a
-throttled warning that says why; the node keeps running.
+nav_msgs/OccupancyGrid stamped with the cloud's stamp. Where the cloud has colour, its ground is
+classed as lawn or not (ccpp_perception.lawn) and published as a second grid, and the points of
+each class optionally as clouds. Clouds it cannot use are dropped with a throttled warning that
+says why; the node keeps running.
 """
 
 from collections import deque
 from dataclasses import replace
 import math
+import time
 from typing import Deque, Dict, List, Optional, Set
 
 from builtin_interfaces.msg import Time
@@ -25,6 +28,7 @@ from ccpp_common.node_main import run_node
 from ccpp_common.ros_parameters import apply_parameter_changes, declare_parameters
 from ccpp_perception.cloud_cdr import read_point_cloud
 from ccpp_perception.cloud_fields import CloudRejected, xyz_view
+from ccpp_perception.lawn import classify_lawn, colour_view, LAWN, LawnConfig, NOT_LAWN
 from ccpp_perception.messages import occupancy_grid, xyz_cloud
 from ccpp_perception.parameters import PerceptionParameters
 from ccpp_perception.pipeline import (CameraMount, check_mount, GridResult, MountCheck,
@@ -46,11 +50,14 @@ class PerceptionNode(ManagedNode):
         super().__init__('perception_node', **kwargs)
         self.params = declare_parameters(self, PerceptionParameters)
         self.pipeline_parameters = declare_parameters(self, PipelineConfig, mount=CameraMount())
+        self.lawn_config = declare_parameters(self, LawnConfig)
         self.pipeline: Optional[ObstacleGridPipeline] = None
         apply_parameter_changes(self, PerceptionParameters, lambda: self.params,
                                 self.apply_node_parameters)
         apply_parameter_changes(self, PipelineConfig, self.current_pipeline_config,
                                 self.apply_pipeline_parameters)
+        apply_parameter_changes(self, LawnConfig, lambda: self.lawn_config,
+                                self.apply_lawn_parameters)
         if self.params.activate_on_start:
             self.start_now()
 
@@ -86,6 +93,16 @@ class PerceptionNode(ManagedNode):
         self.points_publisher = (make(self.create_publisher(
             PointCloud2, 'perception/obstacle_points', qos_profile_sensor_data))
             if self.params.publish_obstacle_points else None)
+        self.lawn_publisher = make(self.create_publisher(OccupancyGrid,
+                                                         self.params.lawn_grid_topic, grid_qos))
+        self.class_publishers = {
+            name: make(self.create_publisher(PointCloud2, f'perception/class_points/{name}',
+                                             qos_profile_sensor_data))
+            for name in ('lawn', 'not_lawn', 'obstacle')} if self.params.publish_class_clouds \
+            else {}
+        self.lawn_grids = 0
+        self.clouds_without_colour = 0
+        self.last_lawn: Optional[Dict[str, float]] = None
         make(self.create_subscription(PointCloud2, self.params.cloud_topic, self.on_cloud,
                                       qos_profile_sensor_data, raw=True))
         self.tf: Optional[TfMount] = None
@@ -148,6 +165,32 @@ class PerceptionNode(ManagedNode):
         if self.points_publisher is not None:
             self.points_publisher.publish(xyz_cloud(result.obstacle_points, ros_stamp,
                                                     self.params.base_frame))
+        if self.lawn_config.classify_lawn:
+            self.publish_lawn(cloud, points, result, ros_stamp)
+
+    def publish_lawn(self, cloud, points: np.ndarray, result: GridResult, stamp: Time) -> None:
+        """Class the cloud's ground by colour; publish the lawn grid (and the class clouds)."""
+        colours = colour_view(cloud.fields, cloud.point_step, cloud.width, cloud.height,
+                              cloud.data, cloud.row_step)
+        if colours is None:
+            self.clouds_without_colour += 1
+            return
+        if points.ndim == 2:
+            colours = colours.reshape(-1)
+        began = time.perf_counter()
+        lawn = classify_lawn(points, colours, result.ground_plane, self.pipeline,
+                             self.lawn_config)
+        self.last_lawn = {'ms': 1000 * (time.perf_counter() - began),
+                          'lawn': int((lawn.grid == LAWN).sum()),
+                          'not_lawn': int((lawn.grid == NOT_LAWN).sum())}
+        self.lawn_publisher.publish(occupancy_grid(lawn.grid, self.pipeline.config, stamp,
+                                                   self.params.base_frame))
+        self.lawn_grids += 1
+        for name, part in (('lawn', lawn.lawn_points), ('not_lawn', lawn.other_ground_points),
+                           ('obstacle', lawn.obstacle_points)):
+            if name in self.class_publishers:
+                self.class_publishers[name].publish(xyz_cloud(part, stamp,
+                                                              self.params.base_frame))
 
     def follow_tf(self) -> None:
         """Put the mounting TF gives in force when it differs from the one in use."""
@@ -214,6 +257,11 @@ class PerceptionNode(ManagedNode):
             self.mount_source = 'parameters'  # until TF, where it is used, says otherwise
         self.get_logger().info(f'parameters changed: {", ".join(sorted(changed))}')
 
+    def apply_lawn_parameters(self, config: LawnConfig, changed: Set[str]) -> None:
+        """Class the next clouds with the changed thresholds."""
+        self.lawn_config = config
+        self.get_logger().info(f'parameters changed: {", ".join(sorted(changed))}')
+
     def apply_pipeline_parameters(self, config: PipelineConfig, changed: Set[str]) -> None:
         """Rebuild the pipeline with the changed settings."""
         self.pipeline_parameters = config
@@ -259,6 +307,12 @@ class PerceptionNode(ManagedNode):
             level=DiagnosticStatus.WARN if self.mount_warnings else
             DiagnosticStatus.OK, name='ccpp_perception: camera mounting', hardware_id='ccpp',
             message='; '.join(self.mount_warnings) or 'the ground agrees')
+        values += [('lawn_grids_published', self.lawn_grids),
+                   ('clouds_without_rgb (no lawn grid)', self.clouds_without_colour)]
+        if self.last_lawn is not None:
+            values += [('last_lawn_cells', self.last_lawn['lawn']),
+                       ('last_not_lawn_cells', self.last_lawn['not_lawn']),
+                       ('last_frame_ms: lawn', f'{self.last_lawn["ms"]:.2f}')]
         if self.last_result is not None:
             values.append(('last_ground_source', self.last_result.ground_source))
             values += [(f'last_frame_ms: {stage}', f'{1000 * seconds:.2f}')

@@ -9,6 +9,8 @@
     activate_on_start: true  # configure and activate the lifecycle node at start (ros2 run); false: wait for a lifecycle manager (nav2's lifecycle_manager) to drive configure and activate
     cloud_topic: /zed/zed_node/point_cloud/cloud_registered  # PointCloud2 topic (the ZED ROS 2 wrapper default)
     grid_topic: perception/occupancy_grid  # OccupancyGrid output topic
+    lawn_grid_topic: perception/lawn_grid  # OccupancyGrid of the ground by colour (0 lawn, 100 not lawn, -1 no ground seen), beside the obstacle grid; with classify_lawn and a cloud with rgb
+    publish_class_clouds: false  # also publish the sampled points of each class (perception/class_points/lawn, /not_lawn and /obstacle, PointCloud2 in base_frame), as the source thesis has
     base_frame: base_link  # frame of the output grid (REP-105)
     publish_obstacle_points: false  # also publish the obstacle points as a PointCloud2
     camera_x: 0.25  # camera position in base_link, x forward (m)
@@ -36,3 +38,9 @@
     grid_resolution: 0.1  # Edge of an occupancy grid cell.
     grid_size: 8.0  # Side of the square grid, centred on base_link.
     seed: 0  # Seed of the RANSAC sampler (repeatable grids).
+    classify_lawn: true  # class ground points as lawn or not from the cloud rgb, and publish the lawn grid
+    lawn_index_min: 0.15  # lowest excess green 2g - r - b (chromatic coordinates) of a lawn point
+    lawn_green_over_red: 1.1  # a lawn point's green must be at least this times its red (yellow is not lawn)
+    lawn_min_brightness: 60  # R + G + B below this (0-765): too dark to tell, not lawn
+    lawn_min_fraction: 0.5  # share of a cell's ground samples that must be lawn for a lawn cell
+    lawn_pixel_stride: 6  # read the colour of every n-th row and column of an organized cloud

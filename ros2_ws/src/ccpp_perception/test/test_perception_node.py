@@ -313,3 +313,66 @@ def test_an_hd2k_cloud_from_a_publisher_in_the_same_process_gives_a_grid(ros):
     publisher = listener.create_publisher(PointCloud2, ZED_TOPIC, qos_profile_sensor_data)
     assert ros.spin_until(lambda: publisher.publish(cloud) or bool(grids), 20.0)
     assert node.clouds_rejected == 0 and (grid_array(grids[-1]) == GROUND).sum() > 100
+
+
+def photo_ground_cloud():
+    """A level ground 1-3 m ahead whose near half wears real grass, its far half real cobbles.
+
+    The colours are pixels of real photographs (test/data/real_scenes): a lawn and a street.
+    """
+    import cv2
+    from ccpp_perception.tools.real_scenes import pack_rgb
+    data = Path(__file__).parent / 'data' / 'real_scenes'
+    grass = cv2.imread(str(data / 'building.jpg'))[555:600, 0:740]
+    cobbles = cv2.imread(str(data / 'leuvenA.jpg'))[430:563, 0:540]
+    xs, ys = np.meshgrid(np.linspace(1, 3, 80), np.linspace(-1, 1, 80))
+    points = np.zeros((80, 80, 4), dtype=np.float32)
+    points[..., 0], points[..., 1], points[..., 2] = xs, ys, -0.45
+    grass = grass[np.arange(80) % len(grass), :80]  # 45 rows of grass, repeated
+    bgr = np.where((xs < 2.0)[..., None], grass, cobbles[:80, :80])
+    points[..., 3] = pack_rgb(bgr.astype(np.uint8))
+    return zed_cloud(points, Time(sec=8), 'zed_left_camera_frame')
+
+
+def test_the_ground_of_a_coloured_cloud_is_published_as_lawn_and_not_lawn_with_class_clouds(ros):
+    node, listener, grids = start(ros, [Parameter('camera_pitch', value=0.0),
+                                        Parameter('camera_x', value=0.0),
+                                        Parameter('publish_class_clouds', value=True)])
+    lawns, classes = [], {'lawn': [], 'not_lawn': [], 'obstacle': []}
+    listener.create_subscription(OccupancyGrid, 'perception/lawn_grid', lawns.append,
+                                 QoSProfile(depth=10))
+    for name, inbox in classes.items():
+        listener.create_subscription(PointCloud2, f'perception/class_points/{name}',
+                                     inbox.append, qos_profile_sensor_data)
+    publisher = listener.create_publisher(PointCloud2, ZED_TOPIC, qos_profile_sensor_data)
+    cloud = photo_ground_cloud()
+    assert ros.spin_until(lambda: publisher.publish(cloud) or (
+        lawns and classes['lawn'] and classes['not_lawn']), 10.0)
+    lawn = grid_array(lawns[-1])
+    assert lawns[-1].header.frame_id == 'base_link' and lawns[-1].header.stamp.sec == 8
+    cols = np.arange(80) * 0.1 - 4.0 + 0.05  # cell centres, x
+    rows_seen = np.flatnonzero((lawn >= 0).any(axis=1))
+    near = lawn[np.ix_(rows_seen, np.flatnonzero((cols > 1.15) & (cols < 1.85)))]
+    far = lawn[np.ix_(rows_seen, np.flatnonzero((cols > 2.15) & (cols < 2.85)))]
+    # Colour is sampled on every 6th pixel row and column: some cells get no sample (-1).
+    assert (near >= 0).sum() > 50 and (far >= 0).sum() > 50
+    assert (near[near >= 0] == 0).all(), 'grass cells must be lawn'
+    assert (far[far >= 0] == 100).all(), 'cobble cells must not be lawn'
+    # The class clouds are x, y, z float32, 12 bytes a point.
+    lawn_x = np.frombuffer(bytes(classes['lawn'][-1].data), np.float32).reshape(-1, 3)[:, 0]
+    other_x = np.frombuffer(bytes(classes['not_lawn'][-1].data), np.float32).reshape(-1, 3)[:, 0]
+    assert len(lawn_x) and lawn_x.max() < 2.0 and len(other_x) and other_x.min() >= 2.0
+    # A cloud of x, y, z only: the obstacle grid still comes, no lawn grid, and it is counted.
+    plain = PointCloud2(height=1, width=400, point_step=12, row_step=4800, is_dense=True)
+    plain.header.frame_id, plain.header.stamp.sec = 'zed_left_camera_frame', 9
+    plain.fields = [PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
+                    for i, n in enumerate('xyz')]
+    flat = np.zeros((400, 3), dtype=np.float32)
+    flat[:, 0], flat[:, 1], flat[:, 2] = np.repeat(np.linspace(1, 3, 20), 20), np.tile(
+        np.linspace(-1, 1, 20), 20), -0.45
+    plain.data = flat.tobytes()
+    assert ros.spin_until(lambda: publisher.publish(plain) or any(
+        g.header.stamp.sec == 9 for g in grids), 10.0)
+    ros.spin_until(lambda: False, 0.3)
+    assert node.clouds_without_colour >= 1
+    assert not any(g.header.stamp.sec == 9 for g in lawns)

@@ -1,0 +1,156 @@
+"""Lawn or not lawn: ground points classed by their colour, in plain numpy (no rclpy).
+
+The vegetation index is the excess green of Woebbecke et al. (1995) on chromatic coordinates,
+
+    ExG = 2 g - r - b,   with r = R / (R + G + B), g = G / (R + G + B), b = B / (R + G + B),
+
+which is near 0 for grey, brown and red ground (paving, soil, gravel, concrete) and 0.2-0.6 for
+grass. Yellow has a high ExG too (pure yellow: 0.5), so green must also exceed red: a ground
+point is lawn when ExG >= `lawn_index_min` (0.15), G >= `lawn_green_over_red` (1.10) x R, and
+R + G + B >= `lawn_min_brightness` (below it, the chromatic coordinates of a dark pixel are
+noise). The thresholds were chosen on the real photographs in test/data/real_scenes (test_lawn.py), the only
+ones this project has: ExG's 1st percentile is 0.196 and 0.296 on the two grass regions, its 99th
+percentile 0.099 on cobbles, 0.155 on paving, -0.002 on a concrete floor and 0.144 on a greyish
+green table top; G / R's 1st percentile is 1.15 and 1.32 on the grass, its 99th 1.01 on a table
+lit by a yellow projector pattern (the PCL stereo cloud), whose ExG is up to 0.49. Dry or shaded grass is less green than these: a lower threshold keeps more of it
+as lawn (a missed lawn cell is left uncut with `lawn_only`, a paving cell taken for lawn is only
+driven over).
+
+A grid cell is lawn when at least `lawn_min_fraction` of its ground samples are lawn. The grid
+is the obstacle grid's (same size, resolution and origin, base_link): 0 lawn, 100 ground that is
+not lawn, -1 no ground seen.
+
+The colour is read on every `lawn_pixel_stride`-th (6) row and column of an organized cloud: a
+10 cm cell 3 m ahead of an HD720 ZED still gets a dozen samples, and the classification costs
+1.5 ms a frame (3.2 ms at stride 4; both measured on one HD720 frame of the synthetic bench
+scene, median of 30) instead of the tens of milliseconds of a full-resolution pass.
+"""
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from ccpp_common.parameters import parameter
+
+LAWN, NOT_LAWN, UNSEEN = 0, 100, -1
+
+
+@dataclass
+class LawnConfig:
+    """Parameters of the lawn classification (perception_node declares them)."""
+
+    classify_lawn: bool = parameter(
+        True, 'class ground points as lawn or not from the cloud rgb, and publish the lawn grid')
+    lawn_index_min: float = parameter(
+        0.15, 'lowest excess green 2g - r - b (chromatic coordinates) of a lawn point', -1.0,
+        2.0)
+    lawn_green_over_red: float = parameter(
+        1.10, 'a lawn point\'s green must be at least this times its red (yellow is not lawn)',
+        0.0, 10.0)
+    lawn_min_brightness: int = parameter(
+        60, 'R + G + B below this (0-765): too dark to tell, not lawn', 0, 765)
+    lawn_min_fraction: float = parameter(
+        0.5, 'share of a cell\'s ground samples that must be lawn for a lawn cell', 0.0, 1.0)
+    lawn_pixel_stride: int = parameter(
+        6, 'read the colour of every n-th row and column of an organized cloud', 1, 64)
+
+
+def excess_green(bgr: np.ndarray) -> np.ndarray:
+    """Return ExG = 2g - r - b on chromatic coordinates of (..., 3) B, G, R bytes (0 for black)."""
+    colour = bgr.astype(np.float32)
+    total = colour.sum(axis=-1)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        index = (2.0 * colour[..., 1] - colour[..., 0] - colour[..., 2]) / total
+    return np.where(total > 0, index, 0.0)
+
+
+def lawn_pixels(bgr: np.ndarray, config: LawnConfig) -> np.ndarray:
+    """Return which pixels of (..., 3) B, G, R bytes are lawn."""
+    b, g, r = (bgr[..., i].astype(np.float32) for i in range(3))
+    total = b + g + r
+    # ExG >= t on chromatic coordinates is 2G - R - B >= t (R + G + B): no division.
+    return ((total >= config.lawn_min_brightness) & (g >= config.lawn_green_over_red * r)
+            & (2.0 * g - r - b >= config.lawn_index_min * total))
+
+
+def packed_bgr(words: np.ndarray) -> np.ndarray:
+    """Return (..., 3) B, G, R bytes of packed rgb floats (0x00RRGGBB in the float's bits)."""
+    return np.ascontiguousarray(words, dtype=np.float32).view(np.uint8).reshape(
+        words.shape + (4,))[..., :3]
+
+
+@dataclass
+class LawnResult:
+    """The lawn grid and the sampled points of each class, in base_link (N, 3) float32."""
+
+    grid: np.ndarray
+    lawn_points: np.ndarray
+    other_ground_points: np.ndarray
+    obstacle_points: np.ndarray
+
+
+def classify_lawn(points: np.ndarray, colours: np.ndarray, plane: np.ndarray, pipeline,
+                  config: LawnConfig) -> LawnResult:
+    """Class the ground of a cloud as lawn or not; return the lawn grid and class points.
+
+    `points` are (H, W, 3) or (N, 3) camera-frame x, y, z; `colours` the matching packed rgb
+    floats (H, W) or (N,); `plane` the ground plane in base_link that `pipeline` (an
+    ObstacleGridPipeline) fitted to the same cloud, whose mounting, range limits, heights and
+    grid this uses.
+    """
+    c = pipeline.config
+    stride = max(1, int(config.lawn_pixel_stride))
+    if points.ndim == 3:
+        points, colours = points[::stride, ::stride], colours[::stride, ::stride]
+    else:
+        points, colours = points[::stride * stride], colours[::stride * stride]
+    xyz = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+    words = np.asarray(colours).reshape(-1)
+    x, y, z = xyz[:, 0], xyz[:, 1], xyz[:, 2]
+    squared = x * x + y * y + z * z  # column by column: a third of the time of a sum over axis 1
+    keep = (squared >= c.min_range ** 2) & (squared <= c.max_range ** 2)  # NaN is never kept
+    xyz, words = xyz[keep], words[keep]
+    base = xyz @ pipeline.rotation.T.astype(np.float32) + pipeline.translation.astype(np.float32)
+    height = base @ np.asarray(plane[:3], dtype=np.float32) + np.float32(plane[3])
+    scale = np.float32(1.0 / c.grid_resolution)
+    cols = ((base[:, 0] + np.float32(c.grid_size / 2)) * scale).astype(np.int64)
+    rows = ((base[:, 1] + np.float32(c.grid_size / 2)) * scale).astype(np.int64)
+    cells = pipeline.cells
+    # Truncation equals floor for the non-negative indices kept here.
+    inside = ((base[:, 0] + np.float32(c.grid_size / 2) >= 0) & (cols < cells)
+              & (base[:, 1] + np.float32(c.grid_size / 2) >= 0) & (rows < cells))
+    ground = inside & (np.abs(height) <= c.ground_tolerance)
+    obstacle = inside & (height > c.obstacle_min_height) & (height <= c.obstacle_max_height)
+    lawn = np.zeros(len(base), dtype=bool)
+    lawn[ground] = lawn_pixels(packed_bgr(words[ground]), config)
+    flat = rows[ground] * cells + cols[ground]
+    samples = np.bincount(flat, minlength=cells * cells)
+    lawn_samples = np.bincount(flat, weights=lawn[ground], minlength=cells * cells)
+    grid = np.full(cells * cells, UNSEEN, dtype=np.int8)
+    seen = samples > 0
+    grid[seen] = np.where(lawn_samples[seen] >= config.lawn_min_fraction * samples[seen], LAWN,
+                          NOT_LAWN)
+    return LawnResult(grid.reshape(cells, cells), base[lawn], base[ground & ~lawn],
+                      base[obstacle])
+
+
+def colour_view(fields, point_step: int, width: int, height: int, data,
+                row_step: int = 0) -> Optional[np.ndarray]:
+    """Return an (height, width) float32 view of a cloud's packed `rgb` or `rgba`, or None.
+
+    None when the cloud has no such float32 field (a cloud of x, y, z only): no lawn then.
+    The layout was checked by cloud_fields.xyz_view on the same cloud.
+    """
+    by_name = {f.name: f for f in fields}
+    field = by_name.get('rgb') or by_name.get('rgba')
+    if field is None or field.offset % 4 or field.offset + 4 > point_step:
+        return None
+    if field.datatype not in (7, 6):  # FLOAT32 as the ZED sends it, or UINT32 (PCL's rgba)
+        return None
+    row_step = row_step or width * point_step
+    needed = (height - 1) * row_step + width * point_step
+    flat = np.frombuffer(data, dtype=np.uint8)[:needed].view(np.float32)
+    words = np.lib.stride_tricks.as_strided(flat, shape=(height, width, point_step // 4),
+                                            strides=(row_step, point_step, 4), writeable=False)
+    return words[:, :, field.offset // 4]
