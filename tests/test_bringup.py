@@ -14,6 +14,7 @@ import pytest
 import yaml
 
 from ccpp_perception.parameters import PerceptionParameters
+from ccpp_perception.lawn import LawnConfig
 from ccpp_perception.pipeline import PipelineConfig
 from ccpp_planner.parameters import PlannerParameters
 from ccpp_sim.parameters import SimParameters
@@ -23,7 +24,7 @@ SRC = ROOT / 'ros2_ws' / 'src'
 INSTALL = ROOT / 'ros2_ws' / 'install'
 BRINGUP = SRC / 'ccpp_bringup'
 LAUNCH_FILES = sorted((BRINGUP / 'launch').glob('*.launch.py'))
-PARAMETERS = {'perception_node': (PerceptionParameters, PipelineConfig),
+PARAMETERS = {'perception_node': (PerceptionParameters, PipelineConfig, LawnConfig),
               'planner_node': (PlannerParameters,), 'sim_node': (SimParameters,)}
 # Not in this workspace. nav2's lifecycle manager (Jazzy) and, read in
 # stereolabs/zed-ros2-wrapper's zed_wrapper/launch/zed_camera.launch.py, what that file declares.

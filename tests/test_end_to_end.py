@@ -239,6 +239,47 @@ def test_a_box_the_camera_cannot_see_is_pushed_against_for_no_longer_than_the_st
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(600)
+def test_covering_lawn_only_never_drives_onto_the_patio_and_covers_the_lawn(
+        ros_multiprocess, tmp_path):
+    patio = WORLD.parent / 'patio_garden.txt'
+    config = {'sim_node': {'world': str(patio)}, 'perception_node': {},
+              'planner_node': dict(PLANNER, state_file=str(tmp_path / 'run.npz'),
+                                   lawn_only=True)}
+    nodes = start_nodes(config, tmp_path, dict(os.environ))
+    try:
+        world = SimWorld.from_file(patio, 0.5)
+        assert world.paving.sum() == 8
+        observer = ros_multiprocess.node('observer')
+        poses, statuses, maps = [], [], []
+        observer.create_subscription(Odometry, '/odom', lambda m: poses.append(
+            (m.pose.pose.position.x, m.pose.pose.position.y)), 50)
+        observer.create_subscription(CoverageStatus, 'coverage_status', statuses.append, LATCHED)
+        observer.create_subscription(OccupancyGrid, 'coverage_map', maps.append, LATCHED)
+        assert ros_multiprocess.spin_until(
+            lambda: statuses and statuses[-1].state == CoverageStatus.STATE_DONE, 300.0), \
+            statuses[-1] if statuses else 'no status'
+        from ccpp_planner.game.coverage_game import reachable_cells
+        from ccpp_planner.game.grid import VISITED
+        lawn = reachable_cells(world.obstacles | world.paving, world.cell_of(0.25, 0.25))
+        saved = np.load(tmp_path / 'run.npz')
+        covered = ((saved['states'] == VISITED) & lawn).sum() / lawn.sum()
+        assert covered >= 0.95, (covered, statuses[-1].reason)
+        entered = {world.cell_of(x, y) for x, y in poses} & set(zip(*np.nonzero(world.paving)))
+        assert not entered, f'the robot drove onto the paving at {sorted(entered)}'
+        # The coverage map shows the paving it saw as outside the area (99), as keep-out.
+        from ccpp_planner.game.grid import from_occupancy_rows
+        shown = from_occupancy_rows(np.array(maps[-1].data, dtype=np.int8).reshape(8, 8))
+        seen_outside = shown == 99
+        # (The ground at a tree's foot may be seen as not lawn too: it is an obstacle anyway.)
+        assert seen_outside.sum() >= 4
+        assert not (seen_outside & ~world.paving & ~world.obstacles).any(), shown
+    finally:
+        codes = stop_nodes(nodes)
+    assert codes['planner_node'] == 0, (tmp_path / 'planner_node.log').read_text()[-2000:]
+
+
+@pytest.mark.slow
 def test_with_stamped_cmd_vel_the_planner_sends_twist_stamped_and_the_sim_follows_it(
         ros_multiprocess, tmp_path):
     config = {'sim_node': {'world': str(WORLD)}, 'perception_node': {},

@@ -20,10 +20,12 @@ A grid cell is lawn when at least `lawn_min_fraction` of its ground samples are 
 is the obstacle grid's (same size, resolution and origin, base_link): 0 lawn, 100 ground that is
 not lawn, -1 no ground seen.
 
-The colour is read on every `lawn_pixel_stride`-th (6) row and column of an organized cloud: a
-10 cm cell 3 m ahead of an HD720 ZED still gets a dozen samples, and the classification costs
-1.5 ms a frame (3.2 ms at stride 4; both measured on one HD720 frame of the synthetic bench
-scene, median of 30) instead of the tens of milliseconds of a full-resolution pass.
+The colour is read on about `lawn_samples` (30 000) pixels, every n-th row and column of an
+organized cloud, n = round(sqrt(pixels / lawn_samples)): every 6th on HD720, every 10th on
+HD2K, every 3rd on VGA, all of a 320 x 180 cloud. A 10 cm cell 3 m ahead of an HD720 ZED still
+gets a dozen samples, and the classification costs 1.5 ms a frame (3.2 ms at every 4th; both
+measured on one HD720 frame of the synthetic bench scene, median of 30) instead of the tens of
+milliseconds of a full-resolution pass.
 """
 
 from dataclasses import dataclass
@@ -52,8 +54,9 @@ class LawnConfig:
         60, 'R + G + B below this (0-765): too dark to tell, not lawn', 0, 765)
     lawn_min_fraction: float = parameter(
         0.5, 'share of a cell\'s ground samples that must be lawn for a lawn cell', 0.0, 1.0)
-    lawn_pixel_stride: int = parameter(
-        6, 'read the colour of every n-th row and column of an organized cloud', 1, 64)
+    lawn_samples: int = parameter(
+        30000, 'pixels whose colour is read, about: every n-th row and column of an organized '
+        'cloud, n = round(sqrt(pixels / lawn_samples))', 100, 10000000)
 
 
 def excess_green(bgr: np.ndarray) -> np.ndarray:
@@ -100,11 +103,12 @@ def classify_lawn(points: np.ndarray, colours: np.ndarray, plane: np.ndarray, pi
     grid this uses.
     """
     c = pipeline.config
-    stride = max(1, int(config.lawn_pixel_stride))
+    pixels = points.shape[0] * points.shape[1] if points.ndim == 3 else len(points)
+    stride = max(1, int(round(np.sqrt(pixels / config.lawn_samples))))
     if points.ndim == 3:
         points, colours = points[::stride, ::stride], colours[::stride, ::stride]
     else:
-        points, colours = points[::stride * stride], colours[::stride * stride]
+        points, colours = points[::stride * stride], colours[::stride * stride]  # as many
     xyz = np.asarray(points, dtype=np.float32).reshape(-1, 3)
     words = np.asarray(colours).reshape(-1)
     x, y, z = xyz[:, 0], xyz[:, 1], xyz[:, 2]

@@ -43,4 +43,4 @@
     lawn_green_over_red: 1.1  # a lawn point's green must be at least this times its red (yellow is not lawn)
     lawn_min_brightness: 60  # R + G + B below this (0-765): too dark to tell, not lawn
     lawn_min_fraction: 0.5  # share of a cell's ground samples that must be lawn for a lawn cell
-    lawn_pixel_stride: 6  # read the colour of every n-th row and column of an organized cloud
+    lawn_samples: 30000  # pixels whose colour is read, about: every n-th row and column of an organized cloud, n = round(sqrt(pixels / lawn_samples))

@@ -57,7 +57,7 @@ def test_a_cloud_half_lawn_half_paving_gives_a_lawn_grid_with_the_border_between
     grass, paving = np.array([40, 160, 60], np.uint8), np.array([120, 125, 130], np.uint8)
     bgr = np.where((xs < 2.0)[..., None] | hedge[..., None], grass, paving).astype(np.uint8)
     result = classify_lawn(points, pack_rgb(bgr), np.array([0.0, 0.0, 1.0, 0.0]), pipeline,
-                           LawnConfig(lawn_pixel_stride=2))
+                           LawnConfig(lawn_samples=10000))
     cell = lambda x, y: (int((y + 4.0) / 0.1), int((x + 4.0) / 0.1))  # noqa: E731
     assert result.grid[cell(1.55, 0.05)] == LAWN
     assert result.grid[cell(2.25, 0.05)] == NOT_LAWN

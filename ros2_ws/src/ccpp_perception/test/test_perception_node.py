@@ -354,7 +354,7 @@ def test_the_ground_of_a_coloured_cloud_is_published_as_lawn_and_not_lawn_with_c
     rows_seen = np.flatnonzero((lawn >= 0).any(axis=1))
     near = lawn[np.ix_(rows_seen, np.flatnonzero((cols > 1.15) & (cols < 1.85)))]
     far = lawn[np.ix_(rows_seen, np.flatnonzero((cols > 2.15) & (cols < 2.85)))]
-    # Colour is sampled on every 6th pixel row and column: some cells get no sample (-1).
+    # Colour is read on about lawn_samples pixels: all 6 400 of this cloud.
     assert (near >= 0).sum() > 50 and (far >= 0).sum() > 50
     assert (near[near >= 0] == 0).all(), 'grass cells must be lawn'
     assert (far[far >= 0] == 100).all(), 'cobble cells must not be lawn'

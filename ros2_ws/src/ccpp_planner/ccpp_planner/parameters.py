@@ -53,6 +53,12 @@ class PlannerParameters:
     keepout_zones: str = parameter('', 'keep-out polygons in map_frame metres, as YAML: '
                                    '[[[x, y], [x, y], [x, y]], ...]; a cell any part of which '
                                    'is in one is never entered nor counted', read_only=True)
+    lawn_only: bool = parameter(
+        False, 'cover lawn only: ground that perception sees is not lawn (lawn_grid_topic) is '
+        'outside the area, like a keep-out cell, after mark_after views in a row', read_only=True)
+    lawn_grid_topic: str = parameter('perception/lawn_grid', "perception's lawn grid (0 lawn, "
+                                     '100 not lawn, base_frame), read with lawn_only',
+                                     read_only=True)
     cmd_vel_topic: str = parameter('cmd_vel', 'velocity command output topic', read_only=True)
     enable_stamped_cmd_vel: bool = parameter(
         False, "publish geometry_msgs/TwistStamped (frame base_frame) instead of Twist: nav2's "

@@ -39,7 +39,7 @@ from ccpp_planner.runtime.pose_history import PoseHistory
 
 # OccupancyGrid values of the published coverage map.
 MAP_VALUES = {UNKNOWN: -1, FREE: 0, OBSTACLE: 100, VISITED: 30}
-KEEPOUT_VALUE = 99  # keep-out cells in coverage_map: blocked, told apart from obstacles (100)
+KEEPOUT_VALUE = 99  # keep-out and not-lawn cells in coverage_map: outside, told apart from obstacles
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 COMMANDS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -141,7 +141,7 @@ class PlannerNode(ManagedNode):
         policy = self.make_policy(p)
         coverage_map = CoverageMap(p.map_rows, p.map_cols, p.cell_size, p.map_origin_x,
                                    p.map_origin_y, p.clear_after, mark_after=p.mark_after,
-                                   obstacle_range=p.obstacle_range)
+                                   obstacle_range=p.obstacle_range, lawn_only=p.lawn_only)
         # Keep-out zones: the polygons of the parameters file and nav2's keepout mask, together.
         self.keepout_polygons = coverage_map.forbidden_by_polygons(
             parse_keepout_zones(p.keepout_zones))
@@ -184,6 +184,10 @@ class PlannerNode(ManagedNode):
         make(self.create_subscription(
             OccupancyGrid, p.grid_topic, self.on_grid,
             QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE), raw=True))
+        if p.lawn_only:
+            make(self.create_subscription(
+                OccupancyGrid, p.lawn_grid_topic, self.on_lawn_grid,
+                QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE), raw=True))
         # The area's bounds are taken while configured, active or not: they arrive latched once.
         if p.prior_map_topic:
             make(self.create_subscription(OccupancyGrid, p.prior_map_topic, self.on_prior_map,
@@ -268,21 +272,35 @@ class PlannerNode(ManagedNode):
         return grid
 
     def on_grid(self, raw: bytes) -> None:
+        placed = self.robot_grid(raw, 'grid')
+        if placed is not None:
+            cells, grid, pose = placed
+            self.run.perception(cells, grid.resolution, grid.origin[:2], pose, self.now())
+
+    def on_lawn_grid(self, raw: bytes) -> None:
+        placed = self.robot_grid(raw, 'lawn grid')
+        if placed is not None:
+            cells, grid, pose = placed
+            self.run.lawn(cells, grid.resolution, grid.origin[:2], pose)
+
+    def robot_grid(self, raw: bytes, kind: str) -> Optional[Tuple[np.ndarray, GridView, Pose2D]]:
+        """Return the cells, header and pose at its stamp of a valid base_frame grid, or None."""
         if not self.active:
-            return
+            return None
         # Raw bytes: the size is checked before any cell is copied (a huge grid costs nothing).
-        grid = self.grid_cells(raw, 'grid', replace(self.input_limits,
-                                                    base_frame=self.params.base_frame))
+        grid = self.grid_cells(raw, kind, replace(self.input_limits,
+                                                  base_frame=self.params.base_frame))
         if grid is None:
-            return
+            return None
         pose = self.tf_pose(grid.stamp)
         if pose is None:
             pose = self.poses.at(grid.stamp)
         if pose is None:
-            return self.reject(Problem('grid: no odometry at its stamp',
-                                       'no valid odometry within 0.2 s of the grid stamp'))
+            self.reject(Problem(f'{kind}: no odometry at its stamp',
+                                'no valid odometry within 0.2 s of the grid stamp'))
+            return None
         cells = np.frombuffer(grid.data, dtype=np.int8).reshape(grid.height, grid.width)
-        self.run.perception(cells, grid.resolution, grid.origin[:2], pose, self.now())
+        return cells, grid, pose
 
     def map_frame_grid(self, raw: bytes, kind: str) -> Optional[Tuple[np.ndarray, GridView]]:
         """Return the cells and header of a valid latched grid in map_frame, or None.
@@ -407,7 +425,7 @@ class PlannerNode(ManagedNode):
         for state, value in MAP_VALUES.items():
             lookup[state] = value
         values = lookup[m.states]
-        values[m.keepout] = KEEPOUT_VALUE
+        values[m.keepout | m.not_lawn] = KEEPOUT_VALUE
         grid.data = to_occupancy_rows(values).ravel().tolist()
         return grid
 

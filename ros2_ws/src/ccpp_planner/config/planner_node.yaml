@@ -20,6 +20,8 @@
     prior_map_topic: ''  # optional OccupancyGrid (map_frame, latched) bounding the area: a cell any part of which is not free (0) on it is outside; empty: none
     keepout_mask_topic: ''  # optional keep-out mask, nav2's keepout filter convention: an OccupancyGrid (map_frame, latched) whose cells > 0 are forbidden; empty: none
     keepout_zones: ''  # keep-out polygons in map_frame metres, as YAML: [[[x, y], [x, y], [x, y]], ...]; a cell any part of which is in one is never entered nor counted
+    lawn_only: false  # cover lawn only: ground that perception sees is not lawn (lawn_grid_topic) is outside the area, like a keep-out cell, after mark_after views in a row
+    lawn_grid_topic: perception/lawn_grid  # perception's lawn grid (0 lawn, 100 not lawn, base_frame), read with lawn_only
     cmd_vel_topic: cmd_vel  # velocity command output topic
     enable_stamped_cmd_vel: false  # publish geometry_msgs/TwistStamped (frame base_frame) instead of Twist: nav2's name and its Jazzy default; ros2_control's diff_drive_controller on Jazzy takes TwistStamped, so set it true there
     control_rate: 20.0  # Twist rate while covering (Hz)

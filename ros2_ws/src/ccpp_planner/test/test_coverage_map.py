@@ -141,3 +141,32 @@ def test_obstacle_evidence_beyond_the_obstacle_range_neither_marks_nor_frees_a_c
     for _ in range(2):  # the same place, 0.5 m nearer
         cmap.fuse_grid(nearer, resolution, origin, Pose2D(0.75, 1.25, 0.0))
     assert cmap.states[2, 5] == OBSTACLE
+
+
+def test_ground_seen_not_lawn_twice_in_a_row_is_outside_the_area_until_seen_lawn_again():
+    cmap = CoverageMap(5, 5, 0.5, 0.0, 0.0, clear_after=3)
+    pose = Pose2D(1.25, 1.25, 0.0)
+    paving = robot_grid(100)  # 100: not lawn, in the cell ahead; 0 (lawn) everywhere else
+    cmap.fuse_lawn(*paving, pose)
+    assert not cmap.not_lawn.any() and cmap.states[2, 3] == UNKNOWN  # one view marks nothing
+    cmap.fuse_lawn(*paving, pose)
+    assert cmap.not_lawn[2, 3] and cmap.not_lawn.sum() == 1
+    assert cmap.states[2, 3] == OBSTACLE and cmap.outside[2, 3]
+    for _ in range(2):
+        cmap.fuse_lawn(*robot_grid(0), pose)
+        assert cmap.not_lawn[2, 3]
+    cmap.fuse_lawn(*robot_grid(0), pose)
+    assert not cmap.not_lawn.any() and cmap.states[2, 3] == UNKNOWN
+
+
+def test_a_cell_seen_not_lawn_is_never_owed_and_a_visited_one_stays_visited():
+    cmap = CoverageMap(5, 5, 0.5, 0.0, 0.0)
+    cmap.fuse_grid(*robot_grid(0, ahead=(-1.5, 1.5)), Pose2D(1.25, 1.25, 0.0))
+    cmap.mark_visited((2, 2))
+    paving = robot_grid(100, ahead=(-0.25, 0.75))  # the robot's own cell and the one ahead
+    for _ in range(2):
+        cmap.fuse_lawn(*paving, Pose2D(1.25, 1.25, 0.0))
+    assert cmap.states[2, 2] == VISITED and not cmap.not_lawn[2, 2]
+    assert cmap.not_lawn[2, 3]
+    # It was seen free before: now outside, so no longer reachable nor owed.
+    assert cmap.states[2, 3] == OBSTACLE and not cmap.reachable((2, 2))[2, 3]

@@ -48,6 +48,7 @@ class SimNode(Node):
         self.camera = ZedCamera(p.cloud_width, p.cloud_height, fx, fx, p.max_range,
                                 CameraMount(p.camera_x, 0.0, p.camera_z, 0.0, p.camera_pitch))
         self.boxes = self.world.boxes()  # rebuilt only when an obstacle is dropped
+        self.paving = self.world.paving_patches()
         self.command = (0.0, 0.0)
         self.last_command = -1e9
         self.collisions = 0
@@ -148,7 +149,7 @@ class SimNode(Node):
         stamp = self.get_clock().now().to_msg()
         points = render_cloud(self.camera, self.boxes, self.rng, p.nan_fraction,
                               p.outlier_fraction, p.depth_noise,
-                              (self.state.x, self.state.y, self.state.yaw))
+                              (self.state.x, self.state.y, self.state.yaw), self.paving)
         self.cloud_publisher.publish(zed_cloud(points, Time(sec=stamp.sec,
                                                             nanosec=stamp.nanosec),
                                                p.camera_frame))

@@ -27,10 +27,14 @@ class RobotState:
 class SimWorld:
     """Obstacles on a grid; `boxes()` gives them as axis-aligned boxes for the ray caster."""
 
-    def __init__(self, obstacles: np.ndarray, heights: np.ndarray, cell_size: float) -> None:
+    def __init__(self, obstacles: np.ndarray, heights: np.ndarray, cell_size: float,
+                 paving: np.ndarray = None) -> None:
         self.obstacles = np.asarray(obstacles, dtype=bool).copy()
         self.heights = np.asarray(heights, dtype=float).copy()
         self.cell_size = cell_size
+        self.paving = (np.zeros_like(self.obstacles) if paving is None
+                       else np.asarray(paving, dtype=bool).copy())
+        'Ground cells that are not lawn (a path, a patio): driven over, grey to the camera.'
         self.dropped: List[Tuple[float, float, float, float]] = []
 
     @classmethod
@@ -45,7 +49,11 @@ class SimWorld:
 
     @classmethod
     def from_file(cls, path: Path, cell_size: float) -> 'SimWorld':
-        """Read a world: a map_server YAML (walls 1 m high) or a text grid ('#' obstacle)."""
+        """Read a world: a map_server YAML (walls 1 m high) or a text grid ('#' obstacle).
+
+        Text grids: '#' wall 1 m, 'T' tree 1.5 m, 'b' flower bed 0.3 m, 's' stone 0.2 m, 'p'
+        paving (ground, not lawn), anything else lawn.
+        """
         path = Path(path)
         if path.suffix in ('.yaml', '.yml'):
             from ccpp_planner.game.maps import load_map_server_map, resample_to_cells
@@ -58,7 +66,7 @@ class SimWorld:
         glyphs = np.array([list(r.ljust(width, '.')) for r in rows])  # the top line is +y
         heights = {'#': 1.0, 'T': 1.5, 'b': 0.3, 's': 0.2}
         height = np.vectorize(lambda g: heights.get(g, 0.0))(glyphs)
-        return cls(height > 0, height, cell_size)
+        return cls(height > 0, height, cell_size, glyphs == 'p')
 
     def cell_of(self, x: float, y: float) -> Tuple[int, int]:
         """Return the (row, col) of odom point (x, y); outside the world too."""
@@ -93,6 +101,12 @@ class SimWorld:
 
     def _span(self, low: float, high: float) -> Tuple[int, int]:
         return math.floor(low / self.cell_size), math.floor(high / self.cell_size - 1e-9) + 1
+
+    def paving_patches(self) -> List[Tuple[float, float, float, float]]:
+        """Return the paving cells as (x0, x1, y0, y1) rectangles in odom, one per cell."""
+        c, rows = self.cell_size, self.obstacles.shape[0]
+        return [(col * c, (col + 1) * c, (rows - 1 - row) * c, (rows - row) * c)
+                for row, col in zip(*np.nonzero(self.paving))]
 
     def boxes(self, inset: float = 0.08) -> List[Tuple[float, float, float, float, float]]:
         """Return the obstacles as (x0, x1, y0, y1, height) boxes, runs of a row merged.

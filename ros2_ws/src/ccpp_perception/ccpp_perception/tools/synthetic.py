@@ -2,7 +2,10 @@
 
 The cloud is organized (rows x cols x 4 float32: x, y, z, rgb) in the ZED wrapper's REP-103
 camera frame (x forward, y left, z up), with NaN where stereo finds nothing, depth noise growing
-with range, and sparse outliers (flying pixels), as a real ZED cloud has.
+with range, and sparse outliers (flying pixels), as a real ZED cloud has. Points carry colour:
+the ground is grass except on `paving` rectangles (grey), the boxes are bark brown, each with a
+fixed 10 cm texture so that the colour needs no random draw (the depth noise of a seed stays as
+it was before colour).
 """
 
 from dataclasses import dataclass, field
@@ -14,6 +17,11 @@ from ccpp_perception.pipeline import CameraMount
 
 # An obstacle: axis-aligned box in base_link (x_min, x_max, y_min, y_max, height), metres.
 Box = Tuple[float, float, float, float, float]
+# Ground that is not lawn (a path, a patio): a rectangle (x_min, x_max, y_min, y_max), metres.
+Patch = Tuple[float, float, float, float]
+
+# B, G, R bytes: mown grass, grey paving, bark (real-photograph values, test_lawn.py's regions).
+GRASS_BGR, PAVING_BGR, BARK_BGR = (50, 140, 75), (125, 128, 130), (45, 65, 95)
 
 
 @dataclass
@@ -39,7 +47,8 @@ class ZedCamera:
 def render_cloud(camera: ZedCamera, boxes: Sequence[Box] = (), rng: Optional[np.random.Generator]
                  = None, nan_fraction: float = 0.1, outlier_fraction: float = 0.002,
                  depth_noise: float = 0.005,
-                 robot_pose: Tuple[float, float, float] = (0.0, 0.0, 0.0)) -> np.ndarray:
+                 robot_pose: Tuple[float, float, float] = (0.0, 0.0, 0.0),
+                 paving: Sequence[Patch] = ()) -> np.ndarray:
     """Ray-cast the ground plane z = 0 and `boxes`; return (height, width, 4) float32 points.
 
     Boxes are axis-aligned in the world frame, in which the robot stands at `robot_pose`
@@ -80,8 +89,30 @@ def render_cloud(camera: ZedCamera, boxes: Sequence[Box] = (), rng: Optional[np.
                      np.nan, depth)
     cloud = np.empty((camera.height, camera.width, 4), dtype=np.float32)
     cloud[..., :3] = rays_camera * depth[..., None]
-    cloud[..., 3] = np.float32(0.5)  # a grey rgb value, as a float32 like the ZED's
+    cloud[..., 3] = surface_colours(origin, rays, hit, ground, paving)
     return cloud
+
+
+def surface_colours(origin: np.ndarray, rays: np.ndarray, hit: np.ndarray, ground: np.ndarray,
+                    paving: Sequence[Patch]) -> np.ndarray:
+    """Return the packed rgb (float32 bits 0x00RRGGBB, as the ZED's) of each pixel's surface."""
+    with np.errstate(invalid='ignore'):
+        points = origin + rays * np.where(np.isfinite(hit), hit, 0.0)[..., None]
+    on_ground = np.isfinite(hit) & (hit == ground)
+    bgr = np.empty(hit.shape + (3,), dtype=np.float32)
+    bgr[:] = BARK_BGR
+    bgr[on_ground] = GRASS_BGR
+    for x0, x1, y0, y1 in paving:
+        inside = on_ground & (points[..., 0] >= x0) & (points[..., 0] < x1) & (
+            points[..., 1] >= y0) & (points[..., 1] < y1)
+        bgr[inside] = PAVING_BGR
+    # A fixed texture, +-15 % brightness in 10 cm squares, from the surface point alone.
+    squares = np.floor(points[..., 0] * 10) * 7 + np.floor(points[..., 1] * 10) * 13 + np.floor(
+        points[..., 2] * 10) * 3
+    bgr *= (0.85 + 0.3 * ((squares % 11) / 10.0))[..., None]
+    bytes_ = np.clip(bgr, 0, 255).astype(np.uint32)
+    packed = (bytes_[..., 2] << 16) | (bytes_[..., 1] << 8) | bytes_[..., 0]
+    return packed.view(np.float32)
 
 
 def garden_boxes() -> List[Box]:

@@ -52,7 +52,7 @@ class CoverageMap:
     def __init__(self, rows: int, cols: int, cell_size: float, origin_x: float, origin_y: float,
                  clear_after: int = 3, obstacle_fraction: float = 0.1,
                  free_fraction: float = 0.5, mark_after: int = 2,
-                 obstacle_range: float = 2.0) -> None:
+                 obstacle_range: float = 2.0, lawn_only: bool = False) -> None:
         if rows <= 0 or cols <= 0 or cell_size <= 0:
             raise ValueError('coverage map needs rows, cols and cell_size > 0')
         self.rows, self.cols, self.cell_size = rows, cols, cell_size
@@ -62,6 +62,8 @@ class CoverageMap:
         self.obstacle_range = obstacle_range
         self.obstacle_fraction = obstacle_fraction
         self.free_fraction = free_fraction
+        self.lawn_only = lawn_only
+        'Only ground seen as lawn (fuse_lawn) is entered: see unseen().'
         self.states = np.full((rows, cols), UNKNOWN, dtype=np.uint8)
         self.free_streak = np.zeros((rows, cols), dtype=np.int32)
         self.hit_streak = np.zeros((rows, cols), dtype=np.int32)
@@ -69,6 +71,10 @@ class CoverageMap:
         'Cells that are obstacles for good: off the prior map or in a keep-out zone.'
         self.prior_outside = np.zeros((rows, cols), dtype=bool)
         self.keepout = np.zeros((rows, cols), dtype=bool)
+        self.not_lawn = np.zeros((rows, cols), dtype=bool)
+        'Cells seen as ground that is not lawn (fuse_lawn): outside the area while it lasts.'
+        self.lawn_streak = np.zeros((rows, cols), dtype=np.int32)
+        'Views in a row: > 0 mostly not lawn, < 0 mostly lawn.'
 
     def cell_of(self, x: float, y: float) -> Optional[Cell]:
         """Return the cell holding odom point (x, y), or None outside the area."""
@@ -104,7 +110,7 @@ class CoverageMap:
         self._update_outside()
 
     def _update_outside(self) -> None:
-        outside = self.prior_outside | self.keepout
+        outside = self.prior_outside | self.keepout | self.not_lawn
         released = self.outside & ~outside & (self.states == OBSTACLE)
         self.states[released] = UNKNOWN
         self.outside = outside
@@ -198,13 +204,18 @@ class CoverageMap:
         return forbidden
 
     def clear(self, keep_obstacles: bool) -> None:
-        """Forget every cell's state (the obstacles too, unless `keep_obstacles`)."""
+        """Forget every cell's state (the obstacles and the ground seen not lawn too, unless
+        `keep_obstacles`)."""
         obstacles = self.states == OBSTACLE
         self.states[:] = UNKNOWN
         self.free_streak[:] = 0
         self.hit_streak[:] = 0
         if keep_obstacles:
             self.states[obstacles] = OBSTACLE
+        else:
+            self.not_lawn[:] = False
+            self.lawn_streak[:] = 0
+            self.outside = self.prior_outside | self.keepout
         self.states[self.outside] = OBSTACLE
 
     def fuse_grid(self, grid: np.ndarray, resolution: float, grid_origin: Tuple[float, float],
@@ -225,22 +236,12 @@ class CoverageMap:
         Nearer, a stray point or two (a flying pixel, a ground plane fitted slightly tilted) is
         in one view only.
         """
-        rows, cols = np.nonzero(grid >= 0)
-        if len(rows) == 0:
+        projected = self._project(grid, resolution, grid_origin, pose)
+        if projected is None:
             return
-        local_x = grid_origin[0] + (cols + 0.5) * resolution
-        local_y = grid_origin[1] + (rows + 0.5) * resolution
-        cos_yaw, sin_yaw = math.cos(pose.yaw), math.sin(pose.yaw)
-        x = pose.x + cos_yaw * local_x - sin_yaw * local_y
-        y = pose.y + sin_yaw * local_x + cos_yaw * local_y
-        cell_cols = np.floor((x - self.origin_x) / self.cell_size).astype(np.int64)
-        cell_rows = self.rows - 1 - np.floor((y - self.origin_y) / self.cell_size).astype(
-            np.int64)
-        inside = ((cell_rows >= 0) & (cell_rows < self.rows) & (cell_cols >= 0)
-                  & (cell_cols < self.cols))
-        flat = cell_rows[inside] * self.cols + cell_cols[inside]
-        blocked = grid[rows[inside], cols[inside]] == 100
-        near = np.hypot(local_x[inside], local_y[inside]) <= self.obstacle_range
+        flat, values, local_x, local_y = projected
+        blocked = values == 100
+        near = np.hypot(local_x, local_y) <= self.obstacle_range
         size = self.rows * self.cols
         observed = np.bincount(flat, minlength=size).reshape(self.rows, self.cols)
         hits = np.bincount(flat, blocked & near, minlength=size).reshape(self.rows, self.cols)
@@ -271,6 +272,70 @@ class CoverageMap:
         states[clear] = FREE
         states[free & (states == UNKNOWN)] = FREE
         states[self.outside] = OBSTACLE
+
+    def _project(self, grid: np.ndarray, resolution: float, grid_origin: Tuple[float, float],
+                 pose: Pose2D):
+        """Return the coverage cell (flat index), value and base_link x, y of every seen cell.
+
+        Of a robot-centred grid (-1 unseen) placed at `pose`; None when nothing is seen.
+        """
+        rows, cols = np.nonzero(grid >= 0)
+        if len(rows) == 0:
+            return None
+        local_x = grid_origin[0] + (cols + 0.5) * resolution
+        local_y = grid_origin[1] + (rows + 0.5) * resolution
+        cos_yaw, sin_yaw = math.cos(pose.yaw), math.sin(pose.yaw)
+        x = pose.x + cos_yaw * local_x - sin_yaw * local_y
+        y = pose.y + sin_yaw * local_x + cos_yaw * local_y
+        cell_cols = np.floor((x - self.origin_x) / self.cell_size).astype(np.int64)
+        cell_rows = self.rows - 1 - np.floor((y - self.origin_y) / self.cell_size).astype(
+            np.int64)
+        inside = ((cell_rows >= 0) & (cell_rows < self.rows) & (cell_cols >= 0)
+                  & (cell_cols < self.cols))
+        return (cell_rows[inside] * self.cols + cell_cols[inside], grid[rows[inside],
+                                                                          cols[inside]],
+                local_x[inside], local_y[inside])
+
+    def unseen(self, cell: Cell) -> bool:
+        """Return whether a cell must be seen before the robot drives into it.
+
+        Unknown cells; with lawn_only, also a cell not seen as lawn in its last view (lawn is
+        known only from colour, and a free cell may be paving).
+        """
+        state = self.states[cell]
+        return bool(state == UNKNOWN or (self.lawn_only and state != VISITED
+                                         and self.lawn_streak[cell] >= 0))
+
+    def fuse_lawn(self, grid: np.ndarray, resolution: float, grid_origin: Tuple[float, float],
+                  pose: Pose2D) -> None:
+        """Fuse a robot-centred lawn grid (0 lawn, 100 not lawn, -1 no ground seen) in base_link.
+
+        A coverage cell a quarter of whose area was seen as ground counts one view (the camera
+        sees no ground right in front of the robot, so the cell ahead is never seen whole): not
+        lawn when most of that ground is not lawn, lawn otherwise. After `mark_after`
+        views in a row of not lawn the cell is outside the area, as a keep-out cell is: never
+        entered, never owed. `clear_after` views in a row of lawn bring it back (unknown, for
+        perception to see). A visited cell stays visited: the robot has covered it.
+        """
+        projected = self._project(grid, resolution, grid_origin, pose)
+        if projected is None:
+            return
+        flat, values, _, _ = projected
+        size = self.rows * self.cols
+        observed = np.bincount(flat, minlength=size).reshape(self.rows, self.cols)
+        other = np.bincount(flat, values == 100, minlength=size).reshape(self.rows, self.cols)
+        viewed = observed >= 0.25 * (self.cell_size / resolution) ** 2
+        not_lawn = viewed & (2 * other > observed)
+        lawn = viewed & ~not_lawn
+        streak = self.lawn_streak
+        streak[not_lawn] = np.maximum(streak[not_lawn], 0) + 1
+        streak[lawn] = np.minimum(streak[lawn], 0) - 1
+        marked = (streak >= self.mark_after) & (self.states != VISITED)
+        cleared = streak <= -self.clear_after
+        changed = (marked & ~self.not_lawn) | (cleared & self.not_lawn)
+        if changed.any():
+            self.not_lawn = (self.not_lawn | marked) & ~cleared
+            self._update_outside()
 
     def mark_visited(self, cell: Cell) -> bool:
         """Mark the robot's cell as visited; return whether it was new."""
@@ -331,6 +396,7 @@ class CoverageMap:
         """Return what a restart needs, as arrays and numbers."""
         return {'states': self.states.copy(), 'free_streak': self.free_streak.copy(),
                 'outside': self.outside.copy(), 'keepout': self.keepout.copy(),
+                'not_lawn': self.not_lawn.copy(),
                 'geometry': np.array([self.rows, self.cols, self.cell_size, self.origin_x,
                                       self.origin_y])}
 
@@ -345,4 +411,6 @@ class CoverageMap:
         self.outside = np.asarray(state['outside'], dtype=bool).copy()
         self.keepout = np.asarray(state.get('keepout', np.zeros_like(self.outside)),
                                   dtype=bool).copy()
-        self.prior_outside = self.outside & ~self.keepout
+        self.not_lawn = np.asarray(state.get('not_lawn', np.zeros_like(self.outside)),
+                                   dtype=bool).copy()
+        self.prior_outside = self.outside & ~self.keepout & ~self.not_lawn

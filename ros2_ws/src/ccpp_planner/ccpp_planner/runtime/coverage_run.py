@@ -38,7 +38,7 @@ from typing import List, NamedTuple, Optional, Tuple
 
 import numpy as np
 
-from ccpp_planner.game.grid import ACTION_STEPS, Cell, neighbour, OBSTACLE, UNKNOWN, VISITED
+from ccpp_planner.game.grid import ACTION_STEPS, Cell, neighbour, OBSTACLE, VISITED
 from ccpp_planner.game.search import path_to_nearest_unvisited
 from ccpp_planner.policies.base import Policy
 from ccpp_planner.runtime.coverage_map import CoverageMap, crop_grid, Pose2D
@@ -157,6 +157,12 @@ class CoverageRun:
         self.map.fuse_grid(grid, resolution, origin, pose)
         self.last_perception = now
 
+    def lawn(self, grid: np.ndarray, resolution: float, origin: Tuple[float, float],
+             pose: Pose2D) -> None:
+        """Fuse a robot-centred lawn grid seen from `pose` (lawn_only: the rest is outside)."""
+        grid, origin = crop_grid(grid, resolution, origin, self.limits.grid_crop_radius)
+        self.map.fuse_lawn(grid, resolution, origin, pose)
+
     def bound_by_prior(self, prior: np.ndarray, resolution: float,
                        origin: Tuple[float, float], yaw: float = 0.0) -> None:
         """Keep the run inside a prior map's free cells (OccupancyGrid row order, 0 = free)."""
@@ -271,9 +277,9 @@ class CoverageRun:
             return Decision(STOP, events, False)
         assert self.pose is not None  # fresh odometry was checked above
         linear, angular, arrived = self.controller.command(self.pose)
-        if not arrived and not self.controller.rotating and (
-                self.map.states[self.target] == UNKNOWN):
-            # Never drive blind: face the unknown target cell and wait for perception to see it.
+        if not arrived and not self.controller.rotating and self.map.unseen(self.target):
+            # Never drive blind: face the unknown target cell and wait for perception to see it
+            # (with lawn_only, to see it is lawn).
             self._look_started = self._look_started if self._look_started is not None else now
             if now - self._look_started > self.limits.look_timeout:
                 events.append(Event('info', f'target {self.target} stays unseen: taken as '
