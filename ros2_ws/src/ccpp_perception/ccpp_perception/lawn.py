@@ -23,9 +23,10 @@ not lawn, -1 no ground seen.
 The colour is read on about `lawn_samples` (30 000) pixels, every n-th row and column of an
 organized cloud, n = round(sqrt(pixels / lawn_samples)): every 6th on HD720, every 10th on
 HD2K, every 3rd on VGA, all of a 320 x 180 cloud. A 10 cm cell 3 m ahead of an HD720 ZED still
-gets a dozen samples, and the classification costs 1.5 ms a frame (3.2 ms at every 4th; both
-measured on one HD720 frame of the synthetic bench scene, median of 30) instead of the tens of
-milliseconds of a full-resolution pass.
+gets a dozen samples, and the classification costs about 1 ms a frame (one HD720 frame of the
+synthetic bench scene, median of 40 runs) instead of the tens of milliseconds of a
+full-resolution pass. Plain numpy: the samples are few, and the pipeline's compiled loops do not
+carry colour.
 """
 
 from dataclasses import dataclass
@@ -85,12 +86,25 @@ def packed_bgr(words: np.ndarray) -> np.ndarray:
 
 @dataclass
 class LawnResult:
-    """The lawn grid and the sampled points of each class, in base_link (N, 3) float32."""
+    """The lawn grid, and the sampled points of each class on demand (base_link, (N, 3))."""
 
     grid: np.ndarray
-    lawn_points: np.ndarray
-    other_ground_points: np.ndarray
-    obstacle_points: np.ndarray
+    base: np.ndarray
+    lawn: np.ndarray
+    ground: np.ndarray
+    obstacle: np.ndarray
+
+    @property
+    def lawn_points(self) -> np.ndarray:
+        return self.base[self.lawn]
+
+    @property
+    def other_ground_points(self) -> np.ndarray:
+        return self.base[self.ground & ~self.lawn]
+
+    @property
+    def obstacle_points(self) -> np.ndarray:
+        return self.base[self.obstacle]
 
 
 def classify_lawn(points: np.ndarray, colours: np.ndarray, plane: np.ndarray, pipeline,
@@ -113,30 +127,29 @@ def classify_lawn(points: np.ndarray, colours: np.ndarray, plane: np.ndarray, pi
     words = np.asarray(colours).reshape(-1)
     x, y, z = xyz[:, 0], xyz[:, 1], xyz[:, 2]
     squared = x * x + y * y + z * z  # column by column: a third of the time of a sum over axis 1
+    # No compaction: NaN and out-of-range points fail every test below (each copy of the
+    # samples costs more than the tests on all of them).
     keep = (squared >= c.min_range ** 2) & (squared <= c.max_range ** 2)  # NaN is never kept
-    xyz, words = xyz[keep], words[keep]
     base = xyz @ pipeline.rotation.T.astype(np.float32) + pipeline.translation.astype(np.float32)
     height = base @ np.asarray(plane[:3], dtype=np.float32) + np.float32(plane[3])
+    half = np.float32(c.grid_size / 2)
     scale = np.float32(1.0 / c.grid_resolution)
-    cols = ((base[:, 0] + np.float32(c.grid_size / 2)) * scale).astype(np.int64)
-    rows = ((base[:, 1] + np.float32(c.grid_size / 2)) * scale).astype(np.int64)
+    u, v = (base[:, 0] + half) * scale, (base[:, 1] + half) * scale
     cells = pipeline.cells
-    # Truncation equals floor for the non-negative indices kept here.
-    inside = ((base[:, 0] + np.float32(c.grid_size / 2) >= 0) & (cols < cells)
-              & (base[:, 1] + np.float32(c.grid_size / 2) >= 0) & (rows < cells))
+    inside = keep & (u >= 0) & (u < cells) & (v >= 0) & (v < cells)
     ground = inside & (np.abs(height) <= c.ground_tolerance)
     obstacle = inside & (height > c.obstacle_min_height) & (height <= c.obstacle_max_height)
     lawn = np.zeros(len(base), dtype=bool)
     lawn[ground] = lawn_pixels(packed_bgr(words[ground]), config)
-    flat = rows[ground] * cells + cols[ground]
+    # Truncation is floor here: u and v of the ground are non-negative.
+    flat = v[ground].astype(np.int64) * cells + u[ground].astype(np.int64)
     samples = np.bincount(flat, minlength=cells * cells)
     lawn_samples = np.bincount(flat, weights=lawn[ground], minlength=cells * cells)
     grid = np.full(cells * cells, UNSEEN, dtype=np.int8)
     seen = samples > 0
     grid[seen] = np.where(lawn_samples[seen] >= config.lawn_min_fraction * samples[seen], LAWN,
                           NOT_LAWN)
-    return LawnResult(grid.reshape(cells, cells), base[lawn], base[ground & ~lawn],
-                      base[obstacle])
+    return LawnResult(grid.reshape(cells, cells), base, lawn, ground, obstacle)
 
 
 def colour_view(fields, point_step: int, width: int, height: int, data,

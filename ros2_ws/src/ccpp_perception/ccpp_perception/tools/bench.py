@@ -2,8 +2,9 @@
 
 Runs on (a) synthetic HD720 ZED clouds (ground, box obstacles, depth noise, outliers, NaN) and
 (b) the real stereo cloud (table + mug) converted to the ZED layout, pinned to one CPU core.
-Prints median and p95 per stage, the open3d reference pipeline's time on the same frames, the
-speed-up and the obstacle IoU between the two grids; writes everything to --out as JSON.
+Prints median and p95 per stage (the lawn classification and both grid messages included), the
+open3d reference pipeline's time on the same frames, the speed-up and the obstacle IoU between
+the two grids; writes everything to --out as JSON.
 """
 
 import argparse
@@ -18,6 +19,7 @@ import numpy as np
 
 from ccpp_perception.cloud_cdr import read_point_cloud
 from ccpp_perception.cloud_fields import xyz_view
+from ccpp_perception.lawn import classify_lawn, colour_view, LawnConfig
 from ccpp_perception.pipeline import CameraMount, OBSTACLE, ObstacleGridPipeline, PipelineConfig
 from ccpp_perception.tools.reference import obstacle_iou, reference_grid
 from ccpp_perception.tools.synthetic import garden_boxes, render_cloud, ZedCamera
@@ -62,12 +64,18 @@ def time_frames(name: str, frames: Sequence[np.ndarray], config: PipelineConfig,
             decoded = time.perf_counter()
             result = pipeline.process(points)
             produced = time.perf_counter()
+            colours = colour_view(cloud.fields, cloud.point_step, cloud.width, cloud.height,
+                                  cloud.data, cloud.row_step)
+            lawn = classify_lawn(points, colours, result.ground_plane, pipeline, LawnConfig())
+            classed = time.perf_counter()
             occupancy_grid(result.grid, config, Time(sec=cloud.stamp_sec))
+            occupancy_grid(lawn.grid, config, Time(sec=cloud.stamp_sec))
             done = time.perf_counter()
             stages.setdefault('cdr_decode', []).append(decoded - began)
             for stage, seconds in result.stage_seconds.items():
                 stages.setdefault(stage, []).append(seconds)
-            stages.setdefault('grid_message', []).append(done - produced)
+            stages.setdefault('lawn', []).append(classed - produced)
+            stages.setdefault('grid_messages', []).append(done - classed)
             totals.append(done - began)
         began = time.perf_counter()
         reference_grid(frame[..., :3], config, counting=False)  # open3d's calls alone
