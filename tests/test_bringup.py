@@ -13,8 +13,8 @@ from xml.etree import ElementTree
 import pytest
 import yaml
 
-from ccpp_perception.parameters import PerceptionParameters
 from ccpp_perception.lawn import LawnConfig
+from ccpp_perception.parameters import PerceptionParameters
 from ccpp_perception.pipeline import PipelineConfig
 from ccpp_planner.parameters import PlannerParameters
 from ccpp_sim.parameters import SimParameters

@@ -13,9 +13,9 @@ from rclpy.parameter import Parameter
 import yaml
 
 from ccpp_common.parameters import parameter_fields
+from ccpp_perception.lawn import LawnConfig
 from ccpp_perception.parameters import PerceptionParameters
 from ccpp_perception.perception_node import PerceptionNode
-from ccpp_perception.lawn import LawnConfig
 from ccpp_perception.pipeline import PipelineConfig
 from ccpp_planner.parameters import PlannerParameters
 from ccpp_planner.planner_node import PlannerNode

@@ -55,9 +55,9 @@ class ScaleConfig:
     'KIND:SIZE list of the map families labelled.'
     teacher: str = 'privileged-rollout'
     ('Who labels: privileged-rollout (warnsdorff-bt played to the end on the true map after each '
-     "move) or a registered planner (its own move, from what the robot knows); per size as "
-     "'NAME@SIDE,...,NAME': the first whose SIDE is at least the map's longer side, the last "
-     "for the rest (warnsdorff-rollout@10,warnsdorff-bt).")
+     'move) or a registered planner (its own move, from what the robot knows); per size as '
+     '"NAME@SIDE,...,NAME": the first whose SIDE is at least the longer side of the map, the '
+     'last for the rest (warnsdorff-rollout@10,warnsdorff-bt).')
     explore: float = 0.05
     epochs: int = 8
     learning_rate: float = 3e-4

@@ -5,16 +5,16 @@ The vegetation index is the excess green of Woebbecke et al. (1995) on chromatic
     ExG = 2 g - r - b,   with r = R / (R + G + B), g = G / (R + G + B), b = B / (R + G + B),
 
 which is near 0 for grey, brown and red ground (paving, soil, gravel, concrete) and 0.2-0.6 for
-grass. Yellow has a high ExG too (pure yellow: 0.5), so green must also exceed red: a ground
-point is lawn when ExG >= `lawn_index_min` (0.15), G >= `lawn_green_over_red` (1.10) x R, and
-R + G + B >= `lawn_min_brightness` (below it, the chromatic coordinates of a dark pixel are
-noise). The thresholds were chosen on the real photographs in test/data/real_scenes (test_lawn.py), the only
+grass. Yellow has a high ExG too (pure yellow: 0.5), so green must also exceed red: a ground point
+is lawn when ExG >= `lawn_index_min` (0.15), G >= `lawn_green_over_red` (1.10) x R, and R + G + B
+>= `lawn_min_brightness` (below it, the chromatic coordinates of a dark pixel are noise). The
+thresholds were chosen on the real photographs in test/data/real_scenes (test_lawn.py), the only
 ones this project has: ExG's 1st percentile is 0.196 and 0.296 on the two grass regions, its 99th
 percentile 0.099 on cobbles, 0.155 on paving, -0.002 on a concrete floor and 0.144 on a greyish
-green table top; G / R's 1st percentile is 1.15 and 1.32 on the grass, its 99th 1.01 on a table
-lit by a yellow projector pattern (the PCL stereo cloud), whose ExG is up to 0.49. Dry or shaded grass is less green than these: a lower threshold keeps more of it
-as lawn (a missed lawn cell is left uncut with `lawn_only`, a paving cell taken for lawn is only
-driven over).
+green table top; G / R's 1st percentile is 1.15 and 1.32 on the grass, its 99th 1.01 on a table lit
+by a yellow projector pattern (the PCL stereo cloud), whose ExG reaches 0.45. Dry or shaded grass
+is less green than these: a lower threshold keeps more of it as lawn (a missed lawn cell is left
+uncut with `lawn_only`, a paving cell taken for lawn is only driven over).
 
 A grid cell is lawn when at least `lawn_min_fraction` of its ground samples are lawn. The grid
 is the obstacle grid's (same size, resolution and origin, base_link): 0 lawn, 100 ground that is
@@ -49,12 +49,13 @@ class LawnConfig:
         0.15, 'lowest excess green 2g - r - b (chromatic coordinates) of a lawn point', -1.0,
         2.0)
     lawn_green_over_red: float = parameter(
-        1.10, 'a lawn point\'s green must be at least this times its red (yellow is not lawn)',
+        1.10, 'the green of a lawn point must be at least this times its red (yellow is not '
+        'lawn)',
         0.0, 10.0)
     lawn_min_brightness: int = parameter(
         60, 'R + G + B below this (0-765): too dark to tell, not lawn', 0, 765)
     lawn_min_fraction: float = parameter(
-        0.5, 'share of a cell\'s ground samples that must be lawn for a lawn cell', 0.0, 1.0)
+        0.5, 'share of the ground samples of a cell that must be lawn for a lawn cell', 0.0, 1.0)
     lawn_samples: int = parameter(
         30000, 'pixels whose colour is read, about: every n-th row and column of an organized '
         'cloud, n = round(sqrt(pixels / lawn_samples))', 100, 10000000)

@@ -40,7 +40,7 @@
     seed: 0  # Seed of the RANSAC sampler (repeatable grids).
     classify_lawn: true  # class ground points as lawn or not from the cloud rgb, and publish the lawn grid
     lawn_index_min: 0.15  # lowest excess green 2g - r - b (chromatic coordinates) of a lawn point
-    lawn_green_over_red: 1.1  # a lawn point's green must be at least this times its red (yellow is not lawn)
+    lawn_green_over_red: 1.1  # the green of a lawn point must be at least this times its red (yellow is not lawn)
     lawn_min_brightness: 60  # R + G + B below this (0-765): too dark to tell, not lawn
-    lawn_min_fraction: 0.5  # share of a cell's ground samples that must be lawn for a lawn cell
+    lawn_min_fraction: 0.5  # share of the ground samples of a cell that must be lawn for a lawn cell
     lawn_samples: 30000  # pixels whose colour is read, about: every n-th row and column of an organized cloud, n = round(sqrt(pixels / lawn_samples))

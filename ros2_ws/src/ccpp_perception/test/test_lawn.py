@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ccpp_perception.lawn import (classify_lawn, LAWN, LawnConfig, lawn_pixels, NOT_LAWN,
+from ccpp_perception.lawn import (classify_lawn, LAWN, lawn_pixels, LawnConfig, NOT_LAWN,
                                   packed_bgr, UNSEEN)
 from ccpp_perception.pipeline import CameraMount, ObstacleGridPipeline, PipelineConfig
 from ccpp_perception.tools.real_scenes import load_scenes, pack_rgb

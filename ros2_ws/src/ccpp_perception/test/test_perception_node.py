@@ -160,6 +160,9 @@ def test_malformed_clouds_never_crash_the_node_nor_publish_a_grid(
         assert ros.spin_until(lambda: publisher.publish(raw) or node.clouds_received > 0, 10.0)
         names = {f.name for f in fields if f.datatype == PointField.FLOAT32}
         if node.clouds_rejected:
+            # Every drop is counted under a named reason, and its detail says why.
+            assert sum(node.rejections.values()) == node.clouds_rejected
+            assert all(kind for kind in node.rejections) and node.last_rejection
             # A usable cloud (stamp 5.000000007) follows on the same publisher: the node handles
             # clouds in order, so a grid of the rejected one would arrive before its grid.
             good = small_cloud()
@@ -316,7 +319,7 @@ def test_an_hd2k_cloud_from_a_publisher_in_the_same_process_gives_a_grid(ros):
 
 
 def photo_ground_cloud():
-    """A level ground 1-3 m ahead whose near half wears real grass, its far half real cobbles.
+    """Return a level ground 1-3 m ahead: its near half real grass, its far half real cobbles.
 
     The colours are pixels of real photographs (test/data/real_scenes): a lawn and a street.
     """

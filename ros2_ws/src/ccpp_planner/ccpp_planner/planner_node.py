@@ -39,7 +39,7 @@ from ccpp_planner.runtime.pose_history import PoseHistory
 
 # OccupancyGrid values of the published coverage map.
 MAP_VALUES = {UNKNOWN: -1, FREE: 0, OBSTACLE: 100, VISITED: 30}
-KEEPOUT_VALUE = 99  # keep-out and not-lawn cells in coverage_map: outside, told apart from obstacles
+KEEPOUT_VALUE = 99  # keep-out and not-lawn cells in coverage_map: outside, not obstacles (100)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 COMMANDS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)

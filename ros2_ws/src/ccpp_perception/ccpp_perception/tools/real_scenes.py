@@ -1,4 +1,4 @@
-"""ccpp-perception-scenes: obstacle recall and false cells on real scenes, against their raw points.
+"""ccpp-perception-scenes: obstacle recall and false cells on real scenes, against raw points.
 
 Scenes (each a ZED-layout cloud: x, y, z, rgb float32 in the REP-103 camera frame):
 

@@ -204,8 +204,7 @@ class CoverageMap:
         return forbidden
 
     def clear(self, keep_obstacles: bool) -> None:
-        """Forget every cell's state (the obstacles and the ground seen not lawn too, unless
-        `keep_obstacles`)."""
+        """Forget every cell's state (obstacles and not-lawn too, unless `keep_obstacles`)."""
         obstacles = self.states == OBSTACLE
         self.states[:] = UNKNOWN
         self.free_streak[:] = 0
@@ -292,9 +291,8 @@ class CoverageMap:
             np.int64)
         inside = ((cell_rows >= 0) & (cell_rows < self.rows) & (cell_cols >= 0)
                   & (cell_cols < self.cols))
-        return (cell_rows[inside] * self.cols + cell_cols[inside], grid[rows[inside],
-                                                                          cols[inside]],
-                local_x[inside], local_y[inside])
+        flat = cell_rows[inside] * self.cols + cell_cols[inside]
+        return flat, grid[rows[inside], cols[inside]], local_x[inside], local_y[inside]
 
     def unseen(self, cell: Cell) -> bool:
         """Return whether a cell must be seen before the robot drives into it.
