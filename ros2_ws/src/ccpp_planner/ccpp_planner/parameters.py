@@ -22,8 +22,10 @@ class PlannerParameters:
                             'step of rollout, fewer moves per cell and slower decisions; the '
                             'classical warnsdorff-bt, greedy, boustrophedon-bt, spiral-bt, ...); '
                             'the safety layer guards every choice', read_only=True)
-    model_path: str = parameter('', 'TorchScript policy of the learned planners; empty: the '
-                                'shipped ccpp model', read_only=True)
+    model_path: str = parameter('', 'TorchScript policy of the learned planners, or a set by '
+                                "area size 'small.pt@22,large.pt' (the longer side in cells); "
+                                'empty: the shipped set, ccpp_dqn.pt up to 22 cells a side and '
+                                'ccpp_v3_scale.pt above', read_only=True)
     cell_size: float = parameter(0.5, 'coverage cell edge (m), about the robot size', 0.05, 5.0,
                                  read_only=True)
     map_rows: int = parameter(40, 'coverage map rows (along odom y)', 1, 4000, read_only=True)

@@ -85,3 +85,17 @@ def test_the_robot_scale_model_alone_covers_held_out_gardens_without_a_bump():
     results = [play_episode(network_alone, e) for e in garden_episodes(3, seed=11, size=24)]
     assert all(result.bumps == 0 for result in results)
     assert np.mean([result.coverage for result in results]) > 0.95
+
+
+def test_the_shipped_set_plays_the_window_network_on_small_areas_and_the_multi_scale_one_above():
+    from ccpp_planner.dqn.observation import MultiScaleObservation
+    from ccpp_planner.policies.dqn import default_model, model_set
+    planner = make_policy('dqn+safety')
+    for side, multi_scale in ((10, False), (22, False), (23, True), (64, True)):
+        planner.reset(np.zeros((side, 12), dtype=np.uint8), (0, 0), 100)
+        assert isinstance(planner.observation, MultiScaleObservation) == multi_scale, side
+    shipped = default_model().parent
+    assert model_set('ccpp_dqn.pt@22,ccpp_v3_scale.pt') == [
+        (22, shipped / 'ccpp_dqn.pt'), (None, shipped / 'ccpp_v3_scale.pt')]
+    with pytest.raises(ValueError, match='the last model must take any size'):
+        model_set('ccpp_dqn.pt@22')

@@ -7,6 +7,14 @@
   nearest unvisited cell.
 
 ``dqn-rollout``, one step of rollout over dqn+safety, lives with the rollout planners.
+
+The ccpp preset is a set of two networks chosen by the area's longer side (MODEL_SET): the
+ccpp v2 network (an 11 x 11 window, trained on 10 x 10 games) up to 22 cells a side, the ccpp v3
+multi-scale network (trained on 10 x 10 to 32 x 32 areas) above. Measured with dqn+safety on
+gardens of held-out seed 21 (40 maps a size, `ccpp-bench --maps garden:40:21:SIDE --model ...`),
+moves per reachable cell, v2 against v3: 18 cells 1.046 / 1.066, 20 cells 1.046 / 1.056, 24 cells
+1.061 / 1.047, 28 cells 1.076 / 1.041. A `model` of the form 'a.pt@22,b.pt' gives any such set;
+a bare file name is looked up among the shipped models.
 """
 
 import copy
@@ -23,7 +31,8 @@ from ccpp_planner.game.search import (action_towards, blocked_moves, path_to_nea
                                       route_still_valid)
 from ccpp_planner.policies.base import Policy
 
-MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt'}
+MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt', 'ccpp-v3': 'ccpp_v3_scale.pt'}
+MODEL_SET = {'ccpp': 'ccpp_dqn.pt@22,ccpp_v3_scale.pt', 'thesis': 'thesis_dqn.pt'}
 
 
 def default_model(preset: str = 'ccpp') -> Path:
@@ -39,21 +48,55 @@ def default_model(preset: str = 'ccpp') -> Path:
     return Path(__file__).resolve().parents[2] / 'models' / name
 
 
+def model_set(spec: str) -> List[Tuple[Optional[int], Path]]:
+    """Return (largest side or None for any, file) of a 'a.pt@22,b.pt' model set, in order.
+
+    A bare file name that is not a file here is looked up among the shipped models.
+    """
+    shipped = default_model().parent
+    choices: List[Tuple[Optional[int], Path]] = []
+    for part in (p.strip() for p in str(spec).split(',')):
+        if not part:
+            continue
+        name, at, side = part.rpartition('@') if '@' in part else (part, '', '')
+        path = Path(name)
+        if not path.is_file() and path.parent == Path('.') and (shipped / name).is_file():
+            path = shipped / name
+        choices.append((int(side) if at else None, path))
+    if not choices or choices[-1][0] is not None:
+        raise ValueError(f'model set {spec!r}: the last model must take any size (no @SIDE)')
+    return choices
+
+
 class DqnPolicy(Policy):
     """Act with a TorchScript Q-network; optionally with the safety layer of the planner node."""
 
     def __init__(self, model: Optional[Path] = None, preset: str = 'ccpp', safety: bool = False,
                  patience: int = 4, seed: int = 0) -> None:
-        self.model_path = Path(model) if model else default_model(preset)
-        self.network, self.spec, self.sidecar = load_policy(self.model_path)
-        self.observation = make_observation(self.spec)
+        self.models = [(side, path) + tuple(load_policy(path))
+                       for side, path in model_set(str(model) if model else MODEL_SET[preset])]
+        self.model_path = ', '.join(
+            f'{path}' + (f' (up to {side} cells a side)' if side else '')
+            for side, path, *_ in self.models)
+        self.choose((1, 1))
         self.safety = safety
         self.patience = patience
         self.route: List[Cell] = []
         self.moves_without_new_cell = 0
         torch.set_num_threads(1)  # one decision is tiny: threads only add latency
 
+    def choose(self, shape) -> None:
+        """Use the set's network for an area of `shape` (rows, cols)."""
+        side = max(shape)
+        for largest, path, network, spec, sidecar in self.models:
+            if largest is None or side <= largest:
+                break
+        if getattr(self, 'network', None) is not network:
+            self.network, self.spec, self.sidecar = network, spec, sidecar
+            self.observation = make_observation(spec)
+
     def reset(self, known, robot, budget_left):
+        self.choose(known.shape)
         self.observation.reset([0])
         self.route = []
         self.moves_without_new_cell = 0
