@@ -20,6 +20,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import OccupancyGrid
 import numpy as np
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
 
@@ -103,8 +104,12 @@ class PerceptionNode(ManagedNode):
         self.lawn_grids = 0
         self.clouds_without_colour = 0
         self.last_lawn: Optional[Dict[str, float]] = None
+        # Clouds the middleware loses never reach on_cloud: its message-lost event counts them.
+        self.clouds_lost = 0
+        events = SubscriptionEventCallbacks(message_lost=self.on_clouds_lost)
         make(self.create_subscription(PointCloud2, self.params.cloud_topic, self.on_cloud,
-                                      qos_profile_sensor_data, raw=True))
+                                      qos_profile_sensor_data, raw=True,
+                                      event_callbacks=events))
         self.tf: Optional[TfMount] = None
         self.mount_source = 'parameters'
         if self.params.use_tf:
@@ -192,6 +197,14 @@ class PerceptionNode(ManagedNode):
                 self.class_publishers[name].publish(xyz_cloud(part, stamp,
                                                               self.params.base_frame))
 
+    def on_clouds_lost(self, status) -> None:
+        """Count clouds the middleware lost in transport, and log them as drops are logged."""
+        self.clouds_lost += status.total_count_change
+        self.log_drops('lost in transport', status.total_count_change,
+                       f'{status.total_count_change} lost by the middleware '
+                       f'({status.total_count} so far): too large or too fast for the '
+                       'transport (docs/benchmark.md, section 3)')
+
     def follow_tf(self) -> None:
         """Put the mounting TF gives in force when it differs from the one in use."""
         assert self.tf is not None and self.pipeline is not None
@@ -270,14 +283,18 @@ class PerceptionNode(ManagedNode):
         self.get_logger().info(f'parameters changed: {", ".join(sorted(changed))}')
 
     def reject(self, kind: str, detail: str) -> None:
-        """Count a dropped cloud under `kind`; log at most every 5 s, with every count since."""
+        """Count a dropped cloud under `kind`; log it with the other drops (see log_drops)."""
         self.clouds_rejected += 1
         self.last_rejection = detail
         self.rejections[kind] = self.rejections.get(kind, 0) + 1
-        self.rejected_since_log[kind] = self.rejected_since_log.get(kind, 0) + 1
+        self.log_drops(kind, 1, detail)
+
+    def log_drops(self, kind: str, count: int, detail: str) -> None:
+        """Log drops at most every 5 s, with every count since the last line."""
+        self.rejected_since_log[kind] = self.rejected_since_log.get(kind, 0) + count
         now = self.get_clock().now().nanoseconds * 1e-9
         if now - self.last_rejection_log >= 5.0:
-            counts = ', '.join(f'{count} {name}' for name, count in
+            counts = ', '.join(f'{n} {name}' for name, n in
                                sorted(self.rejected_since_log.items()))
             self.get_logger().warning(f'dropped clouds since the last line: {counts}; the last '
                                       f'one: {detail}')
@@ -288,11 +305,13 @@ class PerceptionNode(ManagedNode):
         """Publish the clouds in and out, drops per reason, the last frame's stage times."""
         processed = self.clouds_received - self.clouds_rejected
         entry = DiagnosticStatus(
-            level=DiagnosticStatus.WARN if self.clouds_rejected else DiagnosticStatus.OK,
-            name='ccpp_perception: clouds', hardware_id='ccpp',
-            message=f'{self.clouds_rejected} of {self.clouds_received} clouds dropped')
+            level=DiagnosticStatus.WARN if self.clouds_rejected or self.clouds_lost
+            else DiagnosticStatus.OK, name='ccpp_perception: clouds', hardware_id='ccpp',
+            message=f'{self.clouds_rejected} of {self.clouds_received} clouds dropped, '
+                    f'{self.clouds_lost} lost in transport')
         values = [('mount_source', self.mount_source),
                   ('clouds_received', self.clouds_received),
+                  ('clouds_lost_in_transport', self.clouds_lost),
                   ('grids_published', self.grids_published),
                   ('ground_fallback_rate', f'{self.fallbacks / processed:.3f}' if processed
                    else 'n/a')]

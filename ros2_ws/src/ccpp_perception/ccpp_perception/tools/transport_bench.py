@@ -72,10 +72,14 @@ def measure(width: int, height: int, rate: float, seconds: float, reliable: bool
     from rclpy.executors import SingleThreadedExecutor
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    received = []
+    from rclpy.event_handler import SubscriptionEventCallbacks
+    received, lost = [], []
+    # The middleware's own count of the samples it lost (sequence gaps), as perception_node
+    # reports it.
+    events = SubscriptionEventCallbacks(message_lost=lambda s: lost.append(s.total_count_change))
     node.create_subscription(PointCloud2, 'transport_bench/cloud',
                              lambda raw: received.append(len(raw)), qos_profile_sensor_data,
-                             raw=True)
+                             raw=True, event_callbacks=events)
     publisher = subprocess.Popen([sys.executable, '-c', PUBLISHER, str(width), str(height),
                                   str(rate), str(seconds), '1' if reliable else '0'],
                                  stdout=subprocess.PIPE, text=True)
@@ -91,6 +95,7 @@ def measure(width: int, height: int, rate: float, seconds: float, reliable: bool
     size = width * height * 16
     whole = sum(1 for n in received if n >= size)
     return {'sent': sent, 'received': whole, 'share': whole / sent if sent else 0.0,
+            'lost_reported': int(sum(lost)),
             'cloud_mb': round(size / 1e6, 1), 'rate_hz': rate, 'reliable': reliable}
 
 
@@ -109,12 +114,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             row = dict(resolution=name, **measure(width, height, rate, args.seconds, reliable))
             rows.append(row)
             print(row, flush=True)
-    print('| resolution | MB | rate Hz | publisher QoS | sent | received | share |')
-    print('|---|---|---|---|---|---|---|')
+    print('| resolution | MB | rate Hz | publisher QoS | sent | received | share | lost, as DDS '
+          'reports it |')
+    print('|---|---|---|---|---|---|---|---|')
     for r in rows:
         print(f'| {r["resolution"]} | {r["cloud_mb"]} | {r["rate_hz"]:g} | '
               f'{"reliable" if r["reliable"] else "best effort"} | {r["sent"]} | '
-              f'{r["received"]} | {100 * r["share"]:.1f} % |')
+              f'{r["received"]} | {100 * r["share"]:.1f} % | {r["lost_reported"]} |')
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps({'profile': os.environ.get('FASTDDS_DEFAULT_PROFILES_FILE'),

@@ -73,7 +73,7 @@ class DqnPolicy(Policy):
 
     def __init__(self, model: Optional[Path] = None, preset: str = 'ccpp', safety: bool = False,
                  patience: int = 4, seed: int = 0) -> None:
-        self.models = [(side, path) + tuple(load_policy(path))
+        self.models = [(side, path, *load_policy(path))
                        for side, path in model_set(str(model) if model else MODEL_SET[preset])]
         self.model_path = ', '.join(
             f'{path}' + (f' (up to {side} cells a side)' if side else '')
@@ -88,9 +88,8 @@ class DqnPolicy(Policy):
     def choose(self, shape) -> None:
         """Use the set's network for an area of `shape` (rows, cols)."""
         side = max(shape)
-        for largest, path, network, spec, sidecar in self.models:
-            if largest is None or side <= largest:
-                break
+        largest, path, network, spec, sidecar = next(
+            m for m in self.models if m[0] is None or side <= m[0])
         if getattr(self, 'network', None) is not network:
             self.network, self.spec, self.sidecar = network, spec, sidecar
             self.observation = make_observation(spec)
