@@ -106,6 +106,7 @@ class PerceptionNode(ManagedNode):
         self.last_lawn: Optional[Dict[str, float]] = None
         # Clouds the middleware loses never reach on_cloud: its message-lost event counts them.
         self.clouds_lost = 0
+        self.rate_since = (self.get_clock().now().nanoseconds * 1e-9, 0)  # (time, received)
         events = SubscriptionEventCallbacks(message_lost=self.on_clouds_lost)
         make(self.create_subscription(PointCloud2, self.params.cloud_topic, self.on_cloud,
                                       qos_profile_sensor_data, raw=True,
@@ -304,6 +305,10 @@ class PerceptionNode(ManagedNode):
     def publish_diagnostics(self) -> None:
         """Publish the clouds in and out, drops per reason, the last frame's stage times."""
         processed = self.clouds_received - self.clouds_rejected
+        now = self.get_clock().now().nanoseconds * 1e-9
+        since, count = self.rate_since
+        rate = (self.clouds_received - count) / (now - since) if now > since else 0.0
+        self.rate_since = (now, self.clouds_received)
         entry = DiagnosticStatus(
             level=DiagnosticStatus.WARN if self.clouds_rejected or self.clouds_lost
             else DiagnosticStatus.OK, name='ccpp_perception: clouds', hardware_id='ccpp',
@@ -312,6 +317,7 @@ class PerceptionNode(ManagedNode):
         values = [('mount_source', self.mount_source),
                   ('clouds_received', self.clouds_received),
                   ('clouds_lost_in_transport', self.clouds_lost),
+                  ('clouds_per_second', f'{rate:.1f}'),
                   ('grids_published', self.grids_published),
                   ('ground_fallback_rate', f'{self.fallbacks / processed:.3f}' if processed
                    else 'n/a')]
