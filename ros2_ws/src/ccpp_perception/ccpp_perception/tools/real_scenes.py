@@ -21,13 +21,13 @@ seen cells. Prints a table and writes --out as JSON.
 
 import argparse
 from dataclasses import dataclass, replace
-import json
 from pathlib import Path
 import sys
 from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
+from ccpp_common.report import print_table, write_json
 from ccpp_perception.pipeline import CameraMount, OBSTACLE, ObstacleGridPipeline, PipelineConfig
 from ccpp_perception.tools.pcd_to_bag import optical_to_rep103, read_pcd_as_zed
 
@@ -216,16 +216,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f'no scenes under {args.scenes} nor at {args.table_pcd}', file=sys.stderr)
         return 2
     rows = evaluate(scenes, args.reference_points)
-    print('| scene | pipeline | reference obstacle cells | recall within one cell | missed | '
-          'false cells | false / seen cells |')
-    print('|---|---|---|---|---|---|---|')
-    for row in rows:
-        print(f'| {row["scene"]} | {row["variant"]} | {row["reference_cells"]} | '
-              f'{row["recall"]:.3f} | {row["missed_cells"]} | {row["false_cells"]} | '
-              f'{100 * row["false_share"]:.2f} % |')
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(rows, indent=2))
+    print_table(('scene', 'pipeline', 'reference obstacle cells', 'recall within one cell',
+                 'missed', 'false cells', 'false / seen cells'),
+                [(r['scene'], r['variant'], r['reference_cells'], f'{r["recall"]:.3f}',
+                  r['missed_cells'], r['false_cells'], f'{100 * r["false_share"]:.2f} %')
+                 for r in rows])
+    write_json(args.out, rows)
     return 0
 
 

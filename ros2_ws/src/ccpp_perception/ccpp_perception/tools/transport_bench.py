@@ -11,13 +11,14 @@ environment (scripts/env.sh sets ccpp_bringup's).
 """
 
 import argparse
-import json
 import os
 from pathlib import Path
 import subprocess
 import sys
 import time
 from typing import Optional, Sequence
+
+from ccpp_common.report import print_table, write_json
 
 # (name, width, height, rate Hz): the ZED 2i's resolutions and the wrapper's usual grab rates.
 RESOLUTIONS = [('VGA', 672, 376, 30.0), ('HD720', 1280, 720, 30.0),
@@ -114,17 +115,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             row = dict(resolution=name, **measure(width, height, rate, args.seconds, reliable))
             rows.append(row)
             print(row, flush=True)
-    print('| resolution | MB | rate Hz | publisher QoS | sent | received | share | lost, as DDS '
-          'reports it |')
-    print('|---|---|---|---|---|---|---|---|')
-    for r in rows:
-        print(f'| {r["resolution"]} | {r["cloud_mb"]} | {r["rate_hz"]:g} | '
-              f'{"reliable" if r["reliable"] else "best effort"} | {r["sent"]} | '
-              f'{r["received"]} | {100 * r["share"]:.1f} % | {r["lost_reported"]} |')
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps({'profile': os.environ.get('FASTDDS_DEFAULT_PROFILES_FILE'),
-                                        'seconds': args.seconds, 'rows': rows}, indent=1))
+    print_table(('resolution', 'MB', 'rate Hz', 'publisher QoS', 'sent', 'received', 'share',
+                 'lost, as DDS reports it'),
+                [(r['resolution'], r['cloud_mb'], f'{r["rate_hz"]:g}',
+                  'reliable' if r['reliable'] else 'best effort', r['sent'], r['received'],
+                  f'{100 * r["share"]:.1f} %', r['lost_reported']) for r in rows])
+    write_json(args.out, {'profile': os.environ.get('FASTDDS_DEFAULT_PROFILES_FILE'),
+                          'seconds': args.seconds, 'rows': rows})
     return 0
 
 
