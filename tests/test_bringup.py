@@ -38,7 +38,8 @@ ZED_LAUNCH_ARGUMENTS = {'camera_name', 'camera_model', 'node_name', 'config_path
                         'sim_port', 'stream_address', 'stream_port', 'custom_baseline'}
 # What the suite publishes (docs/nodes.md), as RViz and Foxglove name it without a namespace.
 SUITE_TOPICS = {'/zed/zed_node/point_cloud/cloud_registered', '/perception/occupancy_grid',
-                '/coverage_map', '/coverage_path', '/coverage_status', '/odom', '/diagnostics'}
+                '/perception/lawn_grid', '/coverage_map', '/coverage_path', '/coverage_status',
+                '/odom', '/diagnostics'}
 
 
 def declared_names(node: str) -> set:
@@ -135,7 +136,7 @@ def test_rviz_and_foxglove_show_the_suite_s_own_topics():
     rviz = yaml.safe_load((BRINGUP / 'rviz' / 'ccpp.rviz').read_text())
     displays = rviz['Visualization Manager']['Displays']
     topics = {d['Topic']['Value'] for d in displays if 'Topic' in d}
-    assert topics <= SUITE_TOPICS and len(topics) == 5
+    assert topics <= SUITE_TOPICS and len(topics) == 6
     assert rviz['Visualization Manager']['Global Options']['Fixed Frame'] == 'odom'
     layout = json.loads((BRINGUP / 'foxglove' / 'ccpp_layout.json').read_text())
     shown = set(layout['configById']['3D!ccpp']['topics'])
