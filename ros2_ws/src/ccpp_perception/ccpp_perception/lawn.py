@@ -30,11 +30,11 @@ carry colour.
 """
 
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
 from ccpp_common.parameters import parameter
+from ccpp_perception.cloud_fields import unpack_bgr
 
 LAWN, NOT_LAWN, UNSEEN = 0, 100, -1
 
@@ -61,15 +61,6 @@ class LawnConfig:
         'cloud, n = round(sqrt(pixels / lawn_samples))', 100, 10000000)
 
 
-def excess_green(bgr: np.ndarray) -> np.ndarray:
-    """Return ExG = 2g - r - b on chromatic coordinates of (..., 3) B, G, R bytes (0 for black)."""
-    colour = bgr.astype(np.float32)
-    total = colour.sum(axis=-1)
-    with np.errstate(divide='ignore', invalid='ignore'):
-        index = (2.0 * colour[..., 1] - colour[..., 0] - colour[..., 2]) / total
-    return np.where(total > 0, index, 0.0)
-
-
 def lawn_pixels(bgr: np.ndarray, config: LawnConfig) -> np.ndarray:
     """Return which pixels of (..., 3) B, G, R bytes are lawn."""
     b, g, r = (bgr[..., i].astype(np.float32) for i in range(3))
@@ -77,12 +68,6 @@ def lawn_pixels(bgr: np.ndarray, config: LawnConfig) -> np.ndarray:
     # ExG >= t on chromatic coordinates is 2G - R - B >= t (R + G + B): no division.
     return ((total >= config.lawn_min_brightness) & (g >= config.lawn_green_over_red * r)
             & (2.0 * g - r - b >= config.lawn_index_min * total))
-
-
-def packed_bgr(words: np.ndarray) -> np.ndarray:
-    """Return (..., 3) B, G, R bytes of packed rgb floats (0x00RRGGBB in the float's bits)."""
-    return np.ascontiguousarray(words, dtype=np.float32).view(np.uint8).reshape(
-        words.shape + (4,))[..., :3]
 
 
 @dataclass
@@ -141,7 +126,7 @@ def classify_lawn(points: np.ndarray, colours: np.ndarray, plane: np.ndarray, pi
     ground = inside & (np.abs(height) <= c.ground_tolerance)
     obstacle = inside & (height > c.obstacle_min_height) & (height <= c.obstacle_max_height)
     lawn = np.zeros(len(base), dtype=bool)
-    lawn[ground] = lawn_pixels(packed_bgr(words[ground]), config)
+    lawn[ground] = lawn_pixels(unpack_bgr(words[ground]), config)
     # Truncation is floor here: u and v of the ground are non-negative.
     flat = v[ground].astype(np.int64) * cells + u[ground].astype(np.int64)
     samples = np.bincount(flat, minlength=cells * cells)
@@ -151,24 +136,3 @@ def classify_lawn(points: np.ndarray, colours: np.ndarray, plane: np.ndarray, pi
     grid[seen] = np.where(lawn_samples[seen] >= config.lawn_min_fraction * samples[seen], LAWN,
                           NOT_LAWN)
     return LawnResult(grid.reshape(cells, cells), base, lawn, ground, obstacle)
-
-
-def colour_view(fields, point_step: int, width: int, height: int, data,
-                row_step: int = 0) -> Optional[np.ndarray]:
-    """Return an (height, width) float32 view of a cloud's packed `rgb` or `rgba`, or None.
-
-    None when the cloud has no such float32 field (a cloud of x, y, z only): no lawn then.
-    The layout was checked by cloud_fields.xyz_view on the same cloud.
-    """
-    by_name = {f.name: f for f in fields}
-    field = by_name.get('rgb') or by_name.get('rgba')
-    if field is None or field.offset % 4 or field.offset + 4 > point_step:
-        return None
-    if field.datatype not in (7, 6):  # FLOAT32 as the ZED sends it, or UINT32 (PCL's rgba)
-        return None
-    row_step = row_step or width * point_step
-    needed = (height - 1) * row_step + width * point_step
-    flat = np.frombuffer(data, dtype=np.uint8)[:needed].view(np.float32)
-    words = np.lib.stride_tricks.as_strided(flat, shape=(height, width, point_step // 4),
-                                            strides=(row_step, point_step, 4), writeable=False)
-    return words[:, :, field.offset // 4]

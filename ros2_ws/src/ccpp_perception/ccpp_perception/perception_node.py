@@ -28,8 +28,8 @@ from ccpp_common.lifecycle import ManagedNode
 from ccpp_common.node_main import run_node
 from ccpp_common.ros_parameters import apply_parameter_changes, declare_parameters
 from ccpp_perception.cloud_cdr import read_point_cloud
-from ccpp_perception.cloud_fields import CloudRejected, xyz_view
-from ccpp_perception.lawn import classify_lawn, colour_view, LAWN, LawnConfig, NOT_LAWN
+from ccpp_perception.cloud_fields import CloudRejected, rgb_view, xyz_view
+from ccpp_perception.lawn import classify_lawn, LAWN, LawnConfig, NOT_LAWN
 from ccpp_perception.messages import occupancy_grid, xyz_cloud
 from ccpp_perception.parameters import PerceptionParameters
 from ccpp_perception.pipeline import (CameraMount, check_mount, GridResult, MountCheck,
@@ -176,8 +176,8 @@ class PerceptionNode(ManagedNode):
 
     def publish_lawn(self, cloud, points: np.ndarray, result: GridResult, stamp: Time) -> None:
         """Class the cloud's ground by colour; publish the lawn grid (and the class clouds)."""
-        colours = colour_view(cloud.fields, cloud.point_step, cloud.width, cloud.height,
-                              cloud.data, cloud.row_step)
+        colours = rgb_view(cloud.fields, cloud.point_step, cloud.width, cloud.height,
+                           cloud.data, cloud.row_step)
         if colours is None:
             self.clouds_without_colour += 1
             return

@@ -203,7 +203,7 @@ class ObstacleGridPipeline:
         lap('crop')
 
         centroids = self.voxelize(cropped, bound)
-        counts = self._counts[:len(centroids)].copy()
+        counts = self._counts[:len(centroids)]  # scratch, read before the next cloud
         lap('voxel_grid')
 
         kept = self.remove_outliers(centroids, counts)
@@ -352,11 +352,10 @@ class ObstacleGridPipeline:
         return np.append(normal, -normal @ centre), 'ransac'
 
     def project(self, centres: np.ndarray, plane: np.ndarray,
-                counts: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray]:
+                counts: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """Classify voxels by height above the plane and project them onto the grid.
 
-        `counts` are the voxels' points: an obstacle cell needs obstacle_min_points of them
-        (without counts, one voxel makes an obstacle cell).
+        `counts` are the voxels' points: an obstacle cell needs obstacle_min_points of them.
         """
         c = self.config
         height = centres @ plane[:3] + plane[3]
@@ -369,12 +368,9 @@ class ObstacleGridPipeline:
         keep = inside & ground
         grid[rows[keep], cols[keep]] = GROUND
         keep = inside & obstacle
-        flat = rows[keep] * self.cells + cols[keep]
-        if counts is None:
-            grid.reshape(-1)[flat] = OBSTACLE
-        else:
-            points = np.bincount(flat, weights=counts[keep], minlength=self.cells ** 2)
-            grid.reshape(-1)[points >= max(1, c.obstacle_min_points)] = OBSTACLE
+        points = np.bincount(rows[keep] * self.cells + cols[keep], weights=counts[keep],
+                             minlength=self.cells ** 2)
+        grid.reshape(-1)[points >= max(1, c.obstacle_min_points)] = OBSTACLE
         return grid, centres[obstacle]
 
 

@@ -5,10 +5,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ccpp_perception.lawn import (classify_lawn, LAWN, lawn_pixels, LawnConfig, NOT_LAWN,
-                                  packed_bgr, UNSEEN)
+from ccpp_perception.cloud_fields import pack_bgr, unpack_bgr
+from ccpp_perception.lawn import classify_lawn, LAWN, lawn_pixels, LawnConfig, NOT_LAWN, UNSEEN
 from ccpp_perception.pipeline import CameraMount, ObstacleGridPipeline, PipelineConfig
-from ccpp_perception.tools.real_scenes import load_scenes, pack_rgb
+from ccpp_perception.tools.real_scenes import load_scenes
 
 DATA = Path(__file__).parent / 'data' / 'real_scenes'
 
@@ -43,7 +43,7 @@ def test_ground_without_grass_in_real_photographs_is_not_lawn(what):
 
 def test_packed_rgb_reads_as_the_zed_packs_it():
     bgr = np.array([[[10, 200, 30]]], dtype=np.uint8)  # blue 10, green 200, red 30
-    assert packed_bgr(pack_rgb(bgr)).tolist() == bgr.tolist()
+    assert unpack_bgr(pack_bgr(bgr)).tolist() == bgr.tolist()
 
 
 def test_a_cloud_half_lawn_half_paving_gives_a_lawn_grid_with_the_border_between():
@@ -56,7 +56,7 @@ def test_a_cloud_half_lawn_half_paving_gives_a_lawn_grid_with_the_border_between
     points[hedge, 2] = 0.2 - 0.5
     grass, paving = np.array([40, 160, 60], np.uint8), np.array([120, 125, 130], np.uint8)
     bgr = np.where((xs < 2.0)[..., None] | hedge[..., None], grass, paving).astype(np.uint8)
-    result = classify_lawn(points, pack_rgb(bgr), np.array([0.0, 0.0, 1.0, 0.0]), pipeline,
+    result = classify_lawn(points, pack_bgr(bgr), np.array([0.0, 0.0, 1.0, 0.0]), pipeline,
                            LawnConfig(lawn_samples=10000))
     cell = lambda x, y: (int((y + 4.0) / 0.1), int((x + 4.0) / 0.1))  # noqa: E731
     assert result.grid[cell(1.55, 0.05)] == LAWN

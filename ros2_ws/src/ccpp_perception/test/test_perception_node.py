@@ -324,7 +324,7 @@ def photo_ground_cloud():
     The colours are pixels of real photographs (test/data/real_scenes): a lawn and a street.
     """
     import cv2
-    from ccpp_perception.tools.real_scenes import pack_rgb
+    from ccpp_perception.cloud_fields import pack_bgr
     data = Path(__file__).parent / 'data' / 'real_scenes'
     grass = cv2.imread(str(data / 'building.jpg'))[555:600, 0:740]
     cobbles = cv2.imread(str(data / 'leuvenA.jpg'))[430:563, 0:540]
@@ -333,7 +333,7 @@ def photo_ground_cloud():
     points[..., 0], points[..., 1], points[..., 2] = xs, ys, -0.45
     grass = grass[np.arange(80) % len(grass), :80]  # 45 rows of grass, repeated
     bgr = np.where((xs < 2.0)[..., None], grass, cobbles[:80, :80])
-    points[..., 3] = pack_rgb(bgr.astype(np.uint8))
+    points[..., 3] = pack_bgr(bgr)
     return zed_cloud(points, Time(sec=8), 'zed_left_camera_frame')
 
 

@@ -18,8 +18,8 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 from ccpp_perception.cloud_cdr import read_point_cloud
-from ccpp_perception.cloud_fields import xyz_view
-from ccpp_perception.lawn import classify_lawn, colour_view, LawnConfig
+from ccpp_perception.cloud_fields import rgb_view, xyz_view
+from ccpp_perception.lawn import classify_lawn, LawnConfig
 from ccpp_perception.pipeline import CameraMount, OBSTACLE, ObstacleGridPipeline, PipelineConfig
 from ccpp_perception.tools.reference import obstacle_iou, reference_grid
 from ccpp_perception.tools.synthetic import garden_boxes, render_cloud, ZedCamera
@@ -64,8 +64,8 @@ def time_frames(name: str, frames: Sequence[np.ndarray], config: PipelineConfig,
             decoded = time.perf_counter()
             result = pipeline.process(points)
             produced = time.perf_counter()
-            colours = colour_view(cloud.fields, cloud.point_step, cloud.width, cloud.height,
-                                  cloud.data, cloud.row_step)
+            colours = rgb_view(cloud.fields, cloud.point_step, cloud.width, cloud.height,
+                               cloud.data, cloud.row_step)
             lawn = classify_lawn(points, colours, result.ground_plane, pipeline, LawnConfig())
             classed = time.perf_counter()
             occupancy_grid(result.grid, config, Time(sec=cloud.stamp_sec))

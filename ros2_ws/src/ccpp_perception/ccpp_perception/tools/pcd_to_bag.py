@@ -14,6 +14,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from ccpp_perception.cloud_fields import pack_bgr
+
 ZED_TOPIC = '/zed/zed_node/point_cloud/cloud_registered'
 ZED_FRAME = 'zed_left_camera_frame'
 
@@ -39,10 +41,9 @@ def read_pcd_as_zed(path: Path) -> np.ndarray:
     if len(points) != width * height:
         raise ValueError(f'{path}: {len(points)} points, header says {width} x {height}')
     colours = np.asarray(cloud.colors) if cloud.has_colors() else np.zeros_like(points)
-    rgb = (np.clip(colours * 255, 0, 255).astype(np.uint32) * np.array([65536, 256, 1])).sum(1)
     zed = np.empty((height, width, 4), dtype=np.float32)
     zed[..., :3] = optical_to_rep103(points.reshape(height, width, 3))
-    zed[..., 3] = rgb.astype(np.uint32).view(np.float32).reshape(height, width)
+    zed[..., 3] = pack_bgr(np.clip(colours[:, ::-1] * 255, 0, 255)).reshape(height, width)
     return zed
 
 

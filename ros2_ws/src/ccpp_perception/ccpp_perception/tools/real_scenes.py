@@ -28,6 +28,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 from ccpp_common.report import print_table, write_json
+from ccpp_perception.cloud_fields import pack_bgr
 from ccpp_perception.pipeline import CameraMount, OBSTACLE, ObstacleGridPipeline, PipelineConfig
 from ccpp_perception.tools.pcd_to_bag import optical_to_rep103, read_pcd_as_zed
 
@@ -55,12 +56,6 @@ class Scene:
     source: str
 
 
-def pack_rgb(bgr: np.ndarray) -> np.ndarray:
-    """Return (H, W) float32 holding the ZED's packed colour (0x00RRGGBB as the float's bits)."""
-    b, g, r = (bgr[..., i].astype(np.uint32) for i in range(3))
-    return ((r << 16) | (g << 8) | b).view(np.float32)
-
-
 def stereo_cloud(left_bgr: np.ndarray, disparity: np.ndarray, focal: float, cx: float,
                  cy: float, doffs: float, baseline: float) -> np.ndarray:
     """Return the ZED-layout cloud of a rectified pair's disparity (NaN where there is none)."""
@@ -71,7 +66,7 @@ def stereo_cloud(left_bgr: np.ndarray, disparity: np.ndarray, focal: float, cx: 
     optical = np.stack([(u - cx) * depth / focal, (v - cy) * depth / focal, depth], axis=-1)
     cloud = np.empty((rows, cols, 4), dtype=np.float32)
     cloud[..., :3] = optical_to_rep103(optical)
-    cloud[..., 3] = pack_rgb(left_bgr)
+    cloud[..., 3] = pack_bgr(left_bgr)
     return cloud
 
 

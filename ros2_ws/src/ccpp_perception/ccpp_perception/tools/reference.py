@@ -42,12 +42,13 @@ def reference_grid(points: np.ndarray, config: PipelineConfig, crop: bool = True
                                                     std_ratio=c.outlier_std_ratio)
         return project(np.asarray(cloud.points), np.ones(len(cloud.points)), cloud, c, 1)
     anchor = raw.min(axis=0) - 0.5 * c.voxel_size if len(raw) else np.zeros(3)
-    keys, point_counts = np.unique(np.floor((raw - anchor) / c.voxel_size).astype(np.int64),
-                                   axis=0, return_counts=True)
     centres = np.asarray(cloud.points)
-    lookup = {tuple(key): count for key, count in zip(keys, point_counts)}
-    counts = np.array([lookup.get(tuple(key), 1) for key in
-                       np.floor((centres - anchor) / c.voxel_size).astype(np.int64)])
+    # The voxel keys of the points and of the centroids, numbered together: a centroid's number
+    # is its voxel's, whose points bincount counts.
+    keys = np.floor((np.concatenate([raw, centres]) - anchor) / c.voxel_size).astype(np.int64)
+    _, number = np.unique(keys, axis=0, return_inverse=True)
+    number = number.reshape(-1)
+    counts = np.bincount(number[:len(raw)], minlength=len(keys))[number[len(raw):]]
     _, kept = cloud.remove_statistical_outlier(nb_neighbors=c.outlier_neighbours,
                                                std_ratio=c.outlier_std_ratio)
     survive = np.zeros(len(centres), dtype=bool)

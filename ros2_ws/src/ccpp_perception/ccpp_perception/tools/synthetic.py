@@ -13,6 +13,7 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ccpp_perception.cloud_fields import pack_bgr
 from ccpp_perception.pipeline import CameraMount
 
 # An obstacle: axis-aligned box in base_link (x_min, x_max, y_min, y_max, height), metres.
@@ -110,9 +111,7 @@ def surface_colours(origin: np.ndarray, rays: np.ndarray, hit: np.ndarray, groun
     squares = np.floor(points[..., 0] * 10) * 7 + np.floor(points[..., 1] * 10) * 13 + np.floor(
         points[..., 2] * 10) * 3
     bgr *= (0.85 + 0.3 * ((squares % 11) / 10.0))[..., None]
-    bytes_ = np.clip(bgr, 0, 255).astype(np.uint32)
-    packed = (bytes_[..., 2] << 16) | (bytes_[..., 1] << 8) | bytes_[..., 0]
-    return packed.view(np.float32)
+    return pack_bgr(np.clip(bgr, 0, 255))
 
 
 def garden_boxes() -> List[Box]:
