@@ -2,6 +2,7 @@
 
     ccpp-finetune-scale --run-name rl-a --init runs/scale-v3-big/network-3.pt \
         --anchor runs/scale-v3-big/labels-3.npz --total-steps 1000000
+    ccpp-finetune-scale --run-name rl-b          # from the shipped v3, without an anchor
 
 DAgger (ccpp_learning.scale_dagger) brings the network level with its teacher, warnsdorff-bt; only
 the network's own experience can take it past. This is Double DQN with n-step returns from the
@@ -43,9 +44,10 @@ from ccpp_learning.dagger import load_labels, set_margin_loss
 from ccpp_learning.replay import ReplayMemory
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.observation import EgocentricFeatures, MultiScaleObservation
-from ccpp_planner.dqn.policy_file import export_policy
+from ccpp_planner.dqn.policy_file import export_policy, policy_weights, sidecar_path
 from ccpp_planner.game.coverage_game import CoverageGames, RewardConfig
 from ccpp_planner.game.maps import Episode, parse_map_spec
+from ccpp_planner.policies.dqn import model_set
 from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import make_policy
 
@@ -55,10 +57,12 @@ class FinetuneConfig:
     """One run of ccpp-finetune-scale."""
 
     run_name: str = 'scale-rl'
-    init: str = 'runs/scale-v3-big/network-3.pt'
-    'State dict of the v3 network to start from (a network-K.pt of ccpp-train-scale).'
-    anchor: str = 'runs/scale-v3-big/labels-3.npz'
-    'DAgger labels whose large-margin loss keeps the teacher in every update; empty: none.'
+    init: str = 'ccpp_v3_scale.pt'
+    ('v3 network to start from: a policy file (a bare name: a shipped model) or a state dict '
+     '(network-K.pt of ccpp-train-scale).')
+    anchor: str = ''
+    ('DAgger labels whose large-margin loss keeps the teacher in every update (labels-K.npz of '
+     'ccpp-train-scale); empty: none.')
     anchor_weight: float = 1.0
     anchor_margin: float = 0.2
     families: str = 'garden,field,rooms'
@@ -194,6 +198,14 @@ def update(network: nn.Module, target: nn.Module, optimizer, config: FinetuneCon
     return float(loss.item())
 
 
+def initial_weights(init: str, network: nn.Module) -> dict:
+    """Return the weights named by `init`: read back from a policy file, or a saved state dict."""
+    path = model_set(init)[-1][1]
+    if sidecar_path(path).is_file():
+        return policy_weights(path, network)
+    return torch.load(path)
+
+
 def finetune(config: FinetuneConfig, runs: Path = Path('runs')) -> Path:
     """Run the fine-tuning; return the exported best policy."""
     run_dir = runs / config.run_name
@@ -203,7 +215,7 @@ def finetune(config: FinetuneConfig, runs: Path = Path('runs')) -> Path:
     rng = np.random.default_rng(config.seed)
     spec = MultiScaleObservation().spec
     network, target = make_network(spec), make_network(spec)
-    network.load_state_dict(torch.load(config.init))
+    network.load_state_dict(initial_weights(config.init, network))
     target.load_state_dict(network.state_dict())
     optimizer = torch.optim.Adam(network.parameters(), lr=config.learning_rate)
     anchor = None

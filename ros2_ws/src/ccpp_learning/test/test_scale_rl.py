@@ -3,13 +3,10 @@
 import csv
 
 import numpy as np
-import torch
 
 from ccpp_learning.dagger import save_labels
 from ccpp_learning.scale_dagger import label_round, round_episodes, ScaleConfig
 from ccpp_learning.scale_rl import FINISH_EARLY, main
-from ccpp_planner.dqn.networks import make_network
-from ccpp_planner.dqn.observation import MultiScaleObservation
 from ccpp_planner.dqn.policy_file import load_policy
 from ccpp_planner.game.coverage_game import CoverageGames
 from ccpp_planner.game.grid import DOWN, LEFT, RIGHT, UP
@@ -24,14 +21,12 @@ def test_the_return_counts_only_the_moves_beyond_one_a_cell():
     assert rewards == [0.0, -1.0, 0.0, -1.0, -2.0]
 
 
-def test_a_run_logs_its_evaluations_and_exports_a_loadable_v3_policy(tmp_path):
-    spec = MultiScaleObservation().spec
-    torch.save(make_network(spec).state_dict(), tmp_path / 'init.pt')
+def test_a_run_from_the_shipped_v3_logs_its_evaluations_and_exports_a_loadable_policy(tmp_path):
     episodes = round_episodes(ScaleConfig(games=1, families='garden:12'), 0)
     save_labels(tmp_path / 'labels.npz', label_round(None, episodes, 0.0, 1, 0,
                                                      teacher='warnsdorff-bt'))
-    assert main(['--run-name', 'tiny', '--runs', str(tmp_path), '--init',
-                 str(tmp_path / 'init.pt'), '--anchor', str(tmp_path / 'labels.npz'),
+    assert main(['--run-name', 'tiny', '--runs', str(tmp_path), '--init', 'ccpp_v3_scale.pt',
+                 '--anchor', str(tmp_path / 'labels.npz'),
                  '--sides', '12', '--games', '4', '--total-steps', '800',
                  '--learning-starts', '200', '--value-warmup', '5', '--eval-every', '400',
                  '--eval-maps', 'garden:1:21:12']) == 0

@@ -99,3 +99,22 @@ def test_the_shipped_set_plays_the_window_network_on_small_areas_and_the_multi_s
         (22, shipped / 'ccpp_dqn.pt'), (None, shipped / 'ccpp_v3_scale.pt')]
     with pytest.raises(ValueError, match='the last model must take any size'):
         model_set('ccpp_dqn.pt@22')
+
+
+@pytest.mark.parametrize('name', ['ccpp_dqn.pt', 'ccpp_v3_scale.pt'])
+def test_a_shipped_models_weights_read_back_give_its_q_values_to_train_on(name, tmp_path):
+    import torch
+    from ccpp_planner.dqn.networks import make_network
+    from ccpp_planner.dqn.policy_file import export_policy, load_policy, policy_weights
+    from ccpp_planner.policies.dqn import model_set
+
+    path = model_set(name)[-1][1]
+    shipped, spec, _ = load_policy(path)
+    network = make_network(spec)
+    weights = policy_weights(path, network)
+    assert set(weights) == set(network.state_dict())
+    # Exported again, the weights make the same policy file, Q-value for Q-value.
+    again, _, _ = load_policy(export_policy(network, spec, tmp_path / 'again.pt'))
+    planes = torch.rand(16, spec.planes, spec.height, spec.width) * 255
+    features = torch.rand(16, spec.features)
+    assert torch.allclose(again(planes, features), shipped(planes, features), atol=1e-5)

@@ -75,3 +75,52 @@ def load_policy(path: Path) -> Tuple[torch.jit.ScriptModule, ObservationSpec, Di
     if tuple(q.shape) != (1, len(ACTIONS)):
         raise PolicyFileError(f'policy file {path} returns shape {tuple(q.shape)}, not (1, 4)')
     return module, spec, sidecar
+
+
+def policy_weights(path: Path, network: nn.Module) -> Dict[str, torch.Tensor]:
+    """Return the state dict of `network` that the frozen policy at `path` was exported from.
+
+    Freezing folds the parameters into the graph as constants, so a shipped model can be trained
+    further only by reading them back: each linear layer of the graph gives its weight and bias
+    to the layer of `network` with that weight's shape. Where two layers share a shape, a
+    parameter is left over, or the network rebuilt from them does not give the file's Q-values,
+    PolicyFileError says so instead of guessing.
+    """
+    module, spec, _ = load_policy(path)
+    layers: Dict[tuple, str] = {}
+    for name, layer in network.named_modules():
+        if isinstance(layer, nn.Linear):
+            shape = tuple(layer.weight.shape)
+            if shape in layers:
+                raise PolicyFileError(f'policy file {path}: layers {layers[shape]} and {name} '
+                                      f'have the same shape {shape}')
+            layers[shape] = name
+    weights: Dict[str, torch.Tensor] = {}
+    for node in module.graph.nodes():
+        if node.kind() != 'aten::linear':
+            continue
+        weight, bias = (node.inputsAt(i).node() for i in (1, 2))
+        if weight.kind() != 'prim::Constant' or bias.kind() != 'prim::Constant':
+            raise PolicyFileError(f'policy file {path} is not frozen: no constant weights')
+        weight_value: torch.Tensor = weight.output().toIValue()  # type: ignore[assignment]
+        bias_value: torch.Tensor = bias.output().toIValue()  # type: ignore[assignment]
+        shape = tuple(weight_value.shape)
+        name = layers.get(shape)
+        if name is None:
+            raise PolicyFileError(f'policy file {path}: a layer of shape {shape} is not in '
+                                  'the network')
+        weights[f'{name}.weight'] = weight_value.detach().clone()
+        weights[f'{name}.bias'] = bias_value.detach().clone()
+    missing = set(network.state_dict()) - set(weights)
+    if missing:
+        raise PolicyFileError(f'policy file {path}: no weights for {sorted(missing)}')
+    network.load_state_dict(weights)
+    generator = torch.Generator().manual_seed(0)
+    planes = torch.rand(8, spec.planes, spec.height, spec.width, generator=generator) * 255
+    features = torch.rand(8, spec.features, generator=generator)
+    with torch.no_grad():
+        if not torch.allclose(network.eval()(planes, features), module(planes, features),
+                              atol=1e-5):
+            raise PolicyFileError(f'policy file {path}: the recovered weights do not give its '
+                                  'Q-values')
+    return weights
