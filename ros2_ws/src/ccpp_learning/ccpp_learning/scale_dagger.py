@@ -6,7 +6,7 @@ Round 0 lets `warnsdorff-bt` drive (the network knows nothing yet); every later 
 network drive with its safety layer, with a little noise. In every state the teacher scores the
 four moves: `privileged-rollout` (ccpp_learning.teachers.RolloutTeacher) plays warnsdorff-bt to
 the end of the game on the *true* map after each move, so it knows the cost of a pocket left
-behind; no robot could run it. `warnsdorff-ties` (TieBreakTeacher) makes warnsdorff-bt's own
+behind; no robot could run it. `privileged-ties` (TieBreakTeacher) makes warnsdorff-bt's own
 move and settles only its ties that way; a registered planner's name labels its own move. The
 labels of all rounds are kept and the network is trained on them with DQfD's large-margin loss
 against the set of best moves (ccpp_learning.dagger).
@@ -57,7 +57,7 @@ class ScaleConfig:
     'KIND:SIZE list of the map families labelled.'
     teacher: str = 'privileged-rollout'
     ('Who labels: privileged-rollout (warnsdorff-bt played to the end on the true map after each '
-     'move), warnsdorff-ties (warnsdorff-bt with only its ties broken that way) or a registered '
+     'move), privileged-ties (warnsdorff-bt with only its ties broken that way) or a registered '
      'planner (its own move, from what the robot knows); per size as '
      '"NAME@SIDE,...,NAME": the first whose SIDE is at least the longer side of the map, the '
      'last for the rest (warnsdorff-rollout@10,warnsdorff-bt).')
@@ -119,7 +119,7 @@ def label_share(model: Optional[str], episodes: Sequence[Episode], explore: floa
                   else make_policy('warnsdorff-bt'))
         name = teacher_for(teacher_name, episode.obstacles.shape)
         teacher = (RolloutTeacher(episode.obstacles) if name == 'privileged-rollout'
-                   else TieBreakTeacher(episode.obstacles) if name == 'warnsdorff-ties'
+                   else TieBreakTeacher(episode.obstacles) if name == 'privileged-ties'
                    else make_policy(name))
         rows, cols = episode.obstacles.shape
         game = CoverageGames(1, rows, cols)

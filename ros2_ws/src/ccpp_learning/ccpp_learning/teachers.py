@@ -5,10 +5,9 @@ planner: for each move it plays the planner to the end of the budget on the true
 move whose rollout covers most (fewest moves on ties). Training imitates it from what the sensor
 revealed ("learning by cheating", Chen et al., CoRL 2019), and the DQN then learns on its own.
 
-`TieBreakTeacher` is warnsdorff-bt whose ties alone are settled that way: where two or more
-unvisited neighbours have the same fewest onward cells, the one whose rollout on the true map
-covers the area in the fewest moves. Everywhere else it makes warnsdorff-bt's own move, so the
-student is asked to learn only the choices the robot's knowledge leaves open.
+`TieBreakTeacher` is warnsdorff-ties (warnsdorff-bt, whose ties alone are settled by rollouts)
+with its rollouts on the true map: everywhere but at a tie it makes warnsdorff-bt's own move, so
+the student is asked to learn only the choices the robot's knowledge leaves open.
 """
 
 from typing import List
@@ -16,13 +15,11 @@ from typing import List
 import numpy as np
 
 from ccpp_planner.game.coverage_game import CoverageGames
-from ccpp_planner.game.grid import ACTION_STEPS, Cell, neighbour, VISITED
-from ccpp_planner.game.search import onward_degree
+from ccpp_planner.game.grid import ACTION_STEPS, Cell, VISITED
 from ccpp_planner.policies.base import Policy
-from ccpp_planner.policies.classical import (is_unvisited_free, REVERSE, TURN_LEFT, TURN_RIGHT,
-                                             WarnsdorffPlanner)
 from ccpp_planner.policies.play import play_out
 from ccpp_planner.policies.registry import make_policy
+from ccpp_planner.policies.rollout import WarnsdorffTiesPlanner
 
 
 class RolloutTeacher(Policy):
@@ -79,37 +76,16 @@ class RolloutTeacher(Policy):
         return games.covered - self.move_cost * games.moves
 
 
-class TieBreakTeacher(WarnsdorffPlanner):
-    """warnsdorff-bt with its ties broken by a rollout of warnsdorff-bt on the true `obstacles`.
+class TieBreakTeacher(WarnsdorffTiesPlanner):
+    """warnsdorff-ties with the privilege: its ties broken by warnsdorff-bt on the true map.
 
-    On 3 gardens of garden:3:21:32 (held-out seed 21) 428 of 2758 local moves were ties, and
-    breaking them this way took the walk from 1.034 to 1.014 moves per cell: the most a student
-    that learns the ties could gain there.
+    On garden:10:21:32 (held-out seed 21) that takes the walk from warnsdorff-bt's 1.0507 moves
+    per cell to 1.0126, where warnsdorff-ties, from what the robot knows, reaches 1.0160.
     """
 
     def __init__(self, obstacles: np.ndarray) -> None:
-        super().__init__(0, backtracking=True)
+        super().__init__(0)
         self.rollout = RolloutTeacher(obstacles)
-        self.budget_left = 0
-        self.ties = 0
 
-    def act(self, known, robot, budget_left):
-        self.budget_left = budget_left
-        return super().act(known, robot, budget_left)
-
-    def local_move(self, known, robot):
-        order = (TURN_LEFT[self.heading], self.heading, TURN_RIGHT[self.heading],
-                 REVERSE[self.heading])
-        candidates = [(onward_degree(known, neighbour(robot, action), robot), rank, action)
-                      for rank, action in enumerate(order)
-                      if is_unvisited_free(known, neighbour(robot, action))]
-        if not candidates:
-            return None
-        fewest = min(degree for degree, _, _ in candidates)
-        tied = [c for c in candidates if c[0] == fewest]
-        if len(tied) == 1:
-            return tied[0][2]
-        self.ties += 1
-        scores = self.rollout.move_scores(known, robot, self.budget_left)
-        # The rollout's best; among equal rollouts warnsdorff-bt's own order.
-        return max(tied, key=lambda c: (scores[c[2]], -c[1]))[2]
+    def tie_scores(self, known: np.ndarray, robot: Cell) -> np.ndarray:
+        return self.rollout.move_scores(known, robot, self.budget_left)

@@ -46,6 +46,47 @@ def test_greedy_walks_around_a_wall_it_discovers():
                                            result.path)['covered'] == 43
 
 
+def test_warnsdorff_ties_departs_from_warnsdorff_bt_only_where_its_rule_ties():
+    from ccpp_planner.game.coverage_game import CoverageGames
+    from ccpp_planner.game.search import onward_degree
+    from ccpp_planner.policies.classical import is_unvisited_free
+    from ccpp_planner.policies.play import play_games
+
+    episode = garden_episodes(1, seed=21, size=20)[0]
+    game = CoverageGames(1, 20, 20)
+    game.reset_game(0, episode.obstacles, episode.start, episode.budget)
+    ties, bt = make_policy('warnsdorff-ties'), make_policy('warnsdorff-bt')
+    start = (int(game.robot[0, 0]), int(game.robot[0, 1]))
+    ties.reset(game.known[0], start, episode.budget)
+    bt.reset(game.known[0], start, episode.budget)
+    departures = 0
+
+    def decide(live):
+        nonlocal departures
+        known, left = game.known[0], int(game.budget_left[0])
+        robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
+        own, chosen = bt.act(known, robot, left), ties.act(known, robot, left)
+        if own != chosen:
+            departures += 1
+            degrees = {a: onward_degree(known, neighbour(robot, a), robot) for a in range(4)
+                       if is_unvisited_free(known, neighbour(robot, a))}
+            assert own in degrees and chosen in degrees
+            assert degrees[own] == degrees[chosen] == min(degrees.values())
+            bt.moved(chosen)
+        return np.array([chosen])
+    play_games(game, decide)
+    assert ties.ties > departures > 0
+
+
+def test_warnsdorff_ties_covers_held_out_gardens_in_fewer_moves_than_warnsdorff_bt():
+    # The point of the planner (docs/benchmark.md section 1b has the benchmark's figures).
+    episodes = garden_episodes(3, seed=21, size=20)
+    ties = [play_episode(make_policy('warnsdorff-ties'), e) for e in episodes]
+    bt = [play_episode(make_policy('warnsdorff-bt'), e) for e in episodes]
+    assert all(r.complete and r.bumps == 0 for r in ties)
+    assert sum(r.moves for r in ties) < sum(r.moves for r in bt)
+
+
 @pytest.mark.parametrize('name', CLASSICAL_POLICIES)
 def test_every_classical_path_is_legal(name):
     for episode in thesis_episodes(10, seed=9):

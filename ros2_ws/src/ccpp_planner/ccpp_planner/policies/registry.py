@@ -23,6 +23,7 @@ POLICIES: Dict[str, Tuple[str, str]] = {
     'greedy': (_CLASSICAL, 'GreedyFrontierPolicy'),
     'warnsdorff-bt': (_CLASSICAL, 'backtracking_warnsdorff'),
     'warnsdorff-rollout': (_ROLLOUT, 'warnsdorff_rollout'),
+    'warnsdorff-ties': (_ROLLOUT, 'warnsdorff_ties'),
     'dqn': (_DQN, 'dqn'),
     'dqn-thesis': (_DQN, 'dqn_thesis'),
     'dqn+safety': (_DQN, 'dqn_safety'),
@@ -31,7 +32,7 @@ POLICIES: Dict[str, Tuple[str, str]] = {
 
 CLASSICAL_POLICIES: Tuple[str, ...] = ('random', 'spiral', 'boustrophedon', 'spiral-bt',
                                        'boustrophedon-bt', 'greedy', 'warnsdorff-bt',
-                                       'warnsdorff-rollout')
+                                       'warnsdorff-rollout', 'warnsdorff-ties')
 LEARNED_POLICIES: Tuple[str, ...] = ('dqn', 'dqn-thesis', 'dqn+safety', 'dqn-rollout')
 
 

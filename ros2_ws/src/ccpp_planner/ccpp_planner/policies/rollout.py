@@ -1,13 +1,20 @@
-"""Rollout planners: one step of lookahead over a base planner on the known map."""
+"""Rollout planners: one step of lookahead over a base planner on the known map.
+
+* ``warnsdorff-rollout`` — every move ranked by a rollout of warnsdorff-bt.
+* ``warnsdorff-ties`` — warnsdorff-bt's own move, and the rollout only where its rule ties.
+* ``dqn-rollout`` — every move ranked by a rollout of the network with its safety layer.
+"""
 
 from typing import Optional
 
 import numpy as np
 
 from ccpp_planner.game.coverage_game import CoverageGames
-from ccpp_planner.game.grid import Cell, OBSTACLE
-from ccpp_planner.game.search import blocked_moves
+from ccpp_planner.game.grid import Cell, neighbour, OBSTACLE
+from ccpp_planner.game.search import blocked_moves, onward_degree
 from ccpp_planner.policies.base import Policy
+from ccpp_planner.policies.classical import (is_unvisited_free, REVERSE, TURN_LEFT, TURN_RIGHT,
+                                             WarnsdorffPlanner)
 from ccpp_planner.policies.play import play_out
 from ccpp_planner.policies.registry import make_policy
 
@@ -74,6 +81,54 @@ class RolloutPlanner(Policy):
 def warnsdorff_rollout(seed: int = 0) -> Policy:
     """Return one step of rollout over warnsdorff-bt on the known map (unknown cells free)."""
     return RolloutPlanner('warnsdorff-bt', seed)
+
+
+class WarnsdorffTiesPlanner(WarnsdorffPlanner):
+    """warnsdorff-bt whose ties alone are broken by one step of rollout on the known map.
+
+    Where two or more unvisited neighbours have the same fewest onward cells (15 to 20 % of its
+    local moves), each is scored as warnsdorff-rollout scores a move: warnsdorff-bt played on
+    from it, unknown cells taken as free. Everywhere else it is warnsdorff-bt, so the rollout's
+    optimism never overrides Warnsdorff's rule, only settles what the rule leaves open
+    (docs/benchmark.md section 1b). It needs nothing the robot does not know; a tie costs four
+    rollouts.
+    """
+
+    def __init__(self, seed: int = 0) -> None:
+        super().__init__(seed, backtracking=True)
+        self.scorer = RolloutPlanner('warnsdorff-bt', seed)
+        self.budget_left = 0
+        self.ties = 0
+
+    def act(self, known, robot, budget_left):
+        self.budget_left = budget_left
+        return super().act(known, robot, budget_left)
+
+    def tie_scores(self, known: np.ndarray, robot: Cell) -> np.ndarray:
+        """Return each move's score where the rule ties: the higher, the better."""
+        return self.scorer.move_scores(known, robot, self.budget_left)
+
+    def local_move(self, known, robot):
+        order = (TURN_LEFT[self.heading], self.heading, TURN_RIGHT[self.heading],
+                 REVERSE[self.heading])
+        candidates = [(onward_degree(known, neighbour(robot, action), robot), rank, action)
+                      for rank, action in enumerate(order)
+                      if is_unvisited_free(known, neighbour(robot, action))]
+        if not candidates:
+            return None
+        fewest = min(degree for degree, _, _ in candidates)
+        tied = [c for c in candidates if c[0] == fewest]
+        if len(tied) == 1:
+            return tied[0][2]
+        self.ties += 1
+        scores = self.tie_scores(known, robot)
+        # The rollout's best; among equal rollouts warnsdorff-bt's own order.
+        return max(tied, key=lambda c: (scores[c[2]], -c[1]))[2]
+
+
+def warnsdorff_ties(seed: int = 0) -> Policy:
+    """Return warnsdorff-bt with its ties broken by rollouts on the known map."""
+    return WarnsdorffTiesPlanner(seed)
 
 
 def dqn_rollout(seed: int = 0, model=None) -> Policy:
