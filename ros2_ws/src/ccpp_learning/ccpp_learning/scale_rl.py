@@ -42,6 +42,7 @@ from tqdm import tqdm
 from ccpp_learning.collector import Collector, Observed
 from ccpp_learning.dagger import load_labels, set_margin_loss
 from ccpp_learning.replay import ReplayMemory
+from ccpp_learning.train import apply_update
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.observation import EgocentricFeatures, MultiScaleObservation
 from ccpp_planner.dqn.policy_file import export_policy, policy_weights, sidecar_path
@@ -188,14 +189,7 @@ def update(network: nn.Module, target: nn.Module, optimizer, config: FinetuneCon
         q = network(anchor[0][index].float(), anchor[1][index])
         loss = loss + config.anchor_weight * set_margin_loss(q, anchor[2][index],
                                                              config.anchor_margin)
-    network.zero_grad()
-    loss.backward()
-    nn.utils.clip_grad_norm_(network.parameters(), 10.0)
-    optimizer.step()
-    with torch.no_grad():
-        for p_target, p_online in zip(target.parameters(), network.parameters()):
-            p_target.mul_(1 - config.tau).add_(config.tau * p_online)
-    return float(loss.item())
+    return apply_update(network, target, optimizer, loss, config.tau)
 
 
 def initial_weights(init: str, network: nn.Module) -> dict:

@@ -276,13 +276,22 @@ def update(network: nn.Module, target: nn.Module, optimizer, config: TrainConfig
         margins.scatter_(1, b.actions[:demo_rows, None], 0.0)
         margin_loss = ((demo_q + margins).max(dim=1).values - value[:demo_rows]).mean()
         loss = loss + config.margin_weight * margin_loss
-    optimizer.zero_grad()
+    return apply_update(network, target, optimizer, loss, config.tau)
+
+
+def apply_update(network: nn.Module, target: nn.Module, optimizer, loss: torch.Tensor,
+                 tau: float) -> float:
+    """Step `optimizer` on `loss` (gradients clipped at norm 10), then move `target` by `tau`.
+
+    Every gradient of `network` is cleared first, also where `optimizer` steps a part of it only.
+    """
+    network.zero_grad()
     loss.backward()
     nn.utils.clip_grad_norm_(network.parameters(), 10.0)
     optimizer.step()
     with torch.no_grad():
         for p_target, p_online in zip(target.parameters(), network.parameters()):
-            p_target.mul_(1 - config.tau).add_(config.tau * p_online)
+            p_target.mul_(1 - tau).add_(tau * p_online)
     return float(loss.item())
 
 

@@ -3,6 +3,7 @@
 import csv
 
 import numpy as np
+import pytest
 
 from ccpp_learning.scale_dagger import label_round, main, round_episodes, ScaleConfig
 from ccpp_planner.dqn.policy_file import load_policy
@@ -36,44 +37,19 @@ def test_a_run_resumes_after_its_last_round_and_exports_a_loadable_policy(tmp_pa
     assert spec.version == 3 and sidecar['trained_by'] == 'ccpp-train-scale'
 
 
-def test_a_planner_teacher_names_exactly_its_own_move_best_in_every_state():
+@pytest.mark.parametrize('teacher', ['warnsdorff-bt', 'warnsdorff-ties', 'privileged-ties'])
+def test_a_planner_teacher_names_exactly_its_own_move_best_in_every_state(teacher):
     episodes = round_episodes(ScaleConfig(games=2, families='garden:12,rooms:16'), 1)
-    _, _, scores = label_round(None, episodes, 0.2, 1, 0, teacher='warnsdorff-bt')
+    _, _, scores = label_round(None, episodes, 0.2, 1, 0, teacher=teacher)
     legal = ~np.isnan(scores)
     assert (np.nansum(scores, axis=1) == 1.0).all()
     assert ((scores == 1.0) <= legal).all() and legal.sum(axis=1).min() >= 1
 
 
-def test_the_tie_teacher_changes_only_warnsdorff_bts_ties_and_breaks_them_on_the_true_map():
-    from ccpp_learning.teachers import TieBreakTeacher
-    from ccpp_planner.game.coverage_game import CoverageGames
-    from ccpp_planner.game.grid import neighbour
-    from ccpp_planner.game.search import onward_degree
-    from ccpp_planner.policies.classical import is_unvisited_free, WarnsdorffPlanner
-    from ccpp_planner.policies.play import play_games
-
-    episode = round_episodes(ScaleConfig(games=1, families='garden:16'), 3)[0]
-    game = CoverageGames(1, 16, 16)
-    game.reset_game(0, episode.obstacles, episode.start, episode.budget)
-    teacher, planner = TieBreakTeacher(episode.obstacles), WarnsdorffPlanner()
-    start = (int(game.robot[0, 0]), int(game.robot[0, 1]))
-    teacher.reset(game.known[0], start, episode.budget)
-    planner.reset(game.known[0], start, episode.budget)
-    differed = 0
-
-    def decide(live):
-        nonlocal differed
-        known, left = game.known[0], int(game.budget_left[0])
-        robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
-        own, taught = planner.act(known, robot, left), teacher.act(known, robot, left)
-        if own != taught:
-            differed += 1
-            # Only a tie may differ: both moves onto unvisited cells with the fewest onward cells.
-            degrees = {a: onward_degree(known, neighbour(robot, a), robot) for a in range(4)
-                       if is_unvisited_free(known, neighbour(robot, a))}
-            assert own in degrees and taught in degrees
-            assert degrees[own] == degrees[taught] == min(degrees.values())
-            planner.moved(taught)
-        return np.array([taught])
-    play_games(game, decide)
-    assert teacher.ties > 0 and differed > 0
+def test_the_privileged_tie_teacher_settles_some_ties_otherwise_than_the_robots_own_rollouts():
+    # warnsdorff-bt drives (no model), so both teachers label the very same states.
+    episodes = round_episodes(ScaleConfig(games=2, families='garden:16'), 2)
+    _, _, own = label_round(None, episodes, 0.0, 1, 0, teacher='warnsdorff-ties')
+    _, _, privileged = label_round(None, episodes, 0.0, 1, 0, teacher='privileged-ties')
+    differ = (np.nan_to_num(own) != np.nan_to_num(privileged)).any(axis=1)
+    assert 0 < differ.sum() < 0.2 * len(differ)
