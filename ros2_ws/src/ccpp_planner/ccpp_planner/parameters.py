@@ -20,8 +20,10 @@ class PlannerParameters:
     policy: str = parameter('dqn+safety', 'planner that picks each move: any registered policy '
                             '(dqn+safety, the learned planner; dqn-rollout, the network with one '
                             'step of rollout, fewer moves per cell and slower decisions; the '
-                            'classical warnsdorff-bt, greedy, boustrophedon-bt, spiral-bt, ...); '
-                            'the safety layer guards every choice', read_only=True)
+                            'classical warnsdorff-ties, the fewest moves on robot-sized areas at '
+                            '10-30 ms a decision, warnsdorff-bt, greedy, boustrophedon-bt, '
+                            'spiral-bt, ...); the safety layer guards every choice',
+                            read_only=True)
     model_path: str = parameter('', 'TorchScript policy of the learned planners, or a set by '
                                 "area size 'small.pt@22,large.pt' (the longer side in cells); "
                                 'empty: the shipped set, ccpp_dqn.pt up to 22 cells a side and '
