@@ -41,6 +41,7 @@ from tqdm import tqdm
 
 from ccpp_learning.collector import Collector, Observed
 from ccpp_learning.dagger import load_labels, set_margin_loss
+from ccpp_learning.evaluation import summarise
 from ccpp_learning.replay import ReplayMemory
 from ccpp_learning.train import apply_update
 from ccpp_planner.dqn.networks import make_network
@@ -117,16 +118,16 @@ class TrainingGames:
 
 def per_cell(results) -> float:
     """Return the mean moves per reachable cell of the complete games (NaN if none is)."""
-    full = [r.moves / max(r.reachable - 1, 1) for r in results if r.complete]
-    return float(np.mean(full)) if full else float('nan')
+    return summarise(results)['moves_per_cell_at_full']
 
 
 class HeldOut:
     """The held-out games of every family in `eval_maps`, and warnsdorff-bt's figure on each.
 
     A network's score is the mean over families of dqn+safety's moves per cell divided by
-    warnsdorff-bt's on the same games (below 1: it beats the best classical planner), so that
-    rooms, whose walks are 15 % longer, weigh no more than gardens.
+    warnsdorff-bt's on the same games (below 1: it beats warnsdorff-bt; warnsdorff-ties, the
+    strongest classical planner now, is 1 to 3 % below it), so that rooms, whose walks are 15 %
+    longer, weigh no more than gardens.
     """
 
     def __init__(self, eval_maps: str) -> None:

@@ -10,7 +10,7 @@ with its rollouts on the true map: everywhere but at a tie it makes warnsdorff-b
 the student is asked to learn only the choices the robot's knowledge leaves open.
 """
 
-from typing import List
+from typing import List, Optional, Sequence
 
 import numpy as np
 
@@ -43,13 +43,15 @@ class RolloutTeacher(Policy):
                 moves.append(action)
         return moves
 
-    def move_scores(self, known: np.ndarray, robot: Cell, budget_left: int) -> np.ndarray:
+    def move_scores(self, known: np.ndarray, robot: Cell, budget_left: int,
+                    only: Optional[Sequence[int]] = None) -> np.ndarray:
         """Return each move's score on the true map: cells covered minus `move_cost` per move.
 
-        NaN for a move into an obstacle or off the map (the labels of ccpp_learning.scale_dagger).
+        NaN for a move into an obstacle or off the map (the labels of ccpp_learning.scale_dagger),
+        and for a move not in `only` where it is given (no rollout is played for it).
         """
         scores = np.full(4, np.nan)
-        moves = self.legal_moves(robot)
+        moves = [action for action in self.legal_moves(robot) if only is None or action in only]
         if moves:
             score = self._rollouts(known, robot, budget_left, moves)
             scores[moves] = score[moves]
@@ -87,5 +89,5 @@ class TieBreakTeacher(WarnsdorffTiesPlanner):
         super().__init__(0)
         self.rollout = RolloutTeacher(obstacles)
 
-    def tie_scores(self, known: np.ndarray, robot: Cell) -> np.ndarray:
-        return self.rollout.move_scores(known, robot, self.budget_left)
+    def tie_scores(self, known: np.ndarray, robot: Cell, tied: List[int]) -> np.ndarray:
+        return self.rollout.move_scores(known, robot, self.budget_left, tied)

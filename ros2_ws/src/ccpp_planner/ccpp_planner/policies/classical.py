@@ -151,16 +151,19 @@ class WarnsdorffPlanner(SpiralPlanner):
     """
 
     def local_move(self, known, robot):
-        best = None
         order = (TURN_LEFT[self.heading], self.heading, TURN_RIGHT[self.heading],
                  REVERSE[self.heading])
-        for rank, action in enumerate(order):
-            cell = neighbour(robot, action)
-            if is_unvisited_free(known, cell):
-                key = (onward_degree(known, cell, robot), rank)
-                if best is None or key < best[0]:
-                    best = (key, action)
-        return None if best is None else best[1]
+        degrees = [(onward_degree(known, neighbour(robot, action), robot), action)
+                   for action in order if is_unvisited_free(known, neighbour(robot, action))]
+        if not degrees:
+            return None
+        fewest = min(degree for degree, _ in degrees)
+        tied = [action for degree, action in degrees if degree == fewest]
+        return tied[0] if len(tied) == 1 else self.settle_tie(tied, known, robot)
+
+    def settle_tie(self, tied: List[int], known: np.ndarray, robot: Cell) -> int:
+        """Return the move among `tied` (in the order left, straight, right, back): the first."""
+        return tied[0]
 
 
 class OutwardSpiralPolicy(Policy):

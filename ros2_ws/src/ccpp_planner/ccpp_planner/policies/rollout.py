@@ -5,16 +5,15 @@
 * ``dqn-rollout`` — every move ranked by a rollout of the network with its safety layer.
 """
 
-from typing import Optional
+from typing import List, Optional, Sequence
 
 import numpy as np
 
 from ccpp_planner.game.coverage_game import CoverageGames
-from ccpp_planner.game.grid import Cell, neighbour, OBSTACLE
-from ccpp_planner.game.search import blocked_moves, onward_degree
+from ccpp_planner.game.grid import Cell, OBSTACLE
+from ccpp_planner.game.search import blocked_moves
 from ccpp_planner.policies.base import Policy
-from ccpp_planner.policies.classical import (is_unvisited_free, REVERSE, TURN_LEFT, TURN_RIGHT,
-                                             WarnsdorffPlanner)
+from ccpp_planner.policies.classical import WarnsdorffPlanner
 from ccpp_planner.policies.play import play_out
 from ccpp_planner.policies.registry import make_policy
 
@@ -41,17 +40,20 @@ class RolloutPlanner(Policy):
     def reset(self, known, robot, budget_left):
         self.own.reset(known, robot, budget_left)
 
-    def move_scores(self, known: np.ndarray, robot: Cell, budget_left: int) -> np.ndarray:
+    def move_scores(self, known: np.ndarray, robot: Cell, budget_left: int,
+                    only: Optional[Sequence[int]] = None) -> np.ndarray:
         """Return each move's rollout score: cells covered minus `move_cost` per move.
 
-        NaN for a move onto a known obstacle or off the map. The scores are what `act` ranks;
-        training uses them as labels of the moves that are best (ccpp_learning.dagger).
+        NaN for a move onto a known obstacle or off the map, and for a move not in `only` where
+        it is given (no rollout is played for it). The scores are what `act` ranks; training
+        uses them as labels of the moves that are best (ccpp_learning.dagger).
         """
         rows, cols = known.shape
         if self.games is None or (self.games.rows, self.games.cols) != (rows, cols):
             self.games = CoverageGames(4, rows, cols, self.radius)
         games, belief = self.games, known == OBSTACLE
-        moves = np.flatnonzero(~blocked_moves(known, robot)).tolist()
+        moves = [action for action in np.flatnonzero(~blocked_moves(known, robot)).tolist()
+                 if only is None or action in only]
         for action in range(4):
             games.reset_game(action, belief, robot, budget_left if action in moves else 0, known)
         games.step(np.arange(4))
@@ -90,8 +92,8 @@ class WarnsdorffTiesPlanner(WarnsdorffPlanner):
     local moves), each is scored as warnsdorff-rollout scores a move: warnsdorff-bt played on
     from it, unknown cells taken as free. Everywhere else it is warnsdorff-bt, so the rollout's
     optimism never overrides Warnsdorff's rule, only settles what the rule leaves open
-    (docs/benchmark.md section 1b). It needs nothing the robot does not know; a tie costs four
-    rollouts.
+    (docs/benchmark.md section 1b). It needs nothing the robot does not know; a tie costs one
+    rollout a tied move.
     """
 
     def __init__(self, seed: int = 0) -> None:
@@ -104,26 +106,15 @@ class WarnsdorffTiesPlanner(WarnsdorffPlanner):
         self.budget_left = budget_left
         return super().act(known, robot, budget_left)
 
-    def tie_scores(self, known: np.ndarray, robot: Cell) -> np.ndarray:
-        """Return each move's score where the rule ties: the higher, the better."""
-        return self.scorer.move_scores(known, robot, self.budget_left)
+    def tie_scores(self, known: np.ndarray, robot: Cell, tied: List[int]) -> np.ndarray:
+        """Return the score of each move in `tied`: the higher, the better."""
+        return self.scorer.move_scores(known, robot, self.budget_left, tied)
 
-    def local_move(self, known, robot):
-        order = (TURN_LEFT[self.heading], self.heading, TURN_RIGHT[self.heading],
-                 REVERSE[self.heading])
-        candidates = [(onward_degree(known, neighbour(robot, action), robot), rank, action)
-                      for rank, action in enumerate(order)
-                      if is_unvisited_free(known, neighbour(robot, action))]
-        if not candidates:
-            return None
-        fewest = min(degree for degree, _, _ in candidates)
-        tied = [c for c in candidates if c[0] == fewest]
-        if len(tied) == 1:
-            return tied[0][2]
+    def settle_tie(self, tied, known, robot):
         self.ties += 1
-        scores = self.tie_scores(known, robot)
-        # The rollout's best; among equal rollouts warnsdorff-bt's own order.
-        return max(tied, key=lambda c: (scores[c[2]], -c[1]))[2]
+        scores = self.tie_scores(known, robot, tied)
+        # The rollout's best; among equal rollouts the first in warnsdorff-bt's own order.
+        return max(tied, key=lambda action: scores[action])
 
 
 def warnsdorff_ties(seed: int = 0) -> Policy:
