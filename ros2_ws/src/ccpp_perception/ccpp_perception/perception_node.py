@@ -349,7 +349,9 @@ class PerceptionNode(ManagedNode):
 
 
 def main(args=None) -> None:
-    run_node(PerceptionNode, 'perception_node', args)
+    # SIGINT while numba compiles the warm-up would raise inside an llvmlite callback and print a
+    # traceback: the node's own handler ends the spin once construction is done instead.
+    run_node(PerceptionNode, 'perception_node', args, own_sigint=True)
 
 
 if __name__ == '__main__':
