@@ -1,0 +1,333 @@
+"""Can the network learn what warnsdorff-ties knows? The study behind docs/benchmark.md §1b.
+
+Four commands, each printing the figures the docs quote (all on training or held-out seed 21
+maps, never the benchmark's seeds 11 and 7):
+
+    python scripts/tie_study.py dagger-round FAMILIES GAMES ROUND OUT.npz [--driver POLICY.pt]
+        one DAgger round: the driver (dqn+safety, 5 % noise) plays ccpp-train-scale's games of
+        ROUND, warnsdorff-ties labels every state it reaches (from what the robot knows)
+    python scripts/tie_study.py fine-tune LABELS.npz[,...] NAME --maps SPEC,... [--lr --epochs]
+        fine-tune the shipped v3 on those labels, then dqn+safety per map set against
+        warnsdorff-bt and warnsdorff-ties, game by game
+    python scripts/tie_study.py record FAMILIES GAMES SEED OUT.npz
+        warnsdorff-ties plays; every tie it meets is kept with its observation, the rollout score
+        of each tied move and warnsdorff-bt's own choice (the first in its order)
+    python scripts/tie_study.py probe TIES.npz [--held-out-from 16 --loss margin|rank
+                                               --train-games N --train-extra MORE.npz ...]
+        fine-tune v3 on the ties of the first games of each family (and MORE); score the rest
+    python scripts/tie_study.py tour-teacher SPEC [--every 40 --seconds 1.0]
+        the offline tour as a teacher: at states v3 drives to, the first move of an LKH-3 path
+        through every unvisited cell of the true map, solved twice with two seeds
+
+FAMILIES is 'garden:32,rooms:40,...' (kind:side). Nothing here is shipped; it is kept so that
+every figure of the study can be rerun.
+"""
+
+import argparse
+from concurrent.futures import ProcessPoolExecutor
+import json
+from pathlib import Path
+import time
+from typing import List
+
+import numpy as np
+import torch
+
+from ccpp_learning.dagger import fine_tune, load_labels, save_labels, set_margin_loss
+from ccpp_learning.offline import grid_distances, route, solve_open_path
+from ccpp_learning.scale_dagger import label_round, round_episodes, ScaleConfig
+from ccpp_planner.dqn.networks import make_network
+from ccpp_planner.dqn.observation import MultiScaleObservation
+from ccpp_planner.dqn.policy_file import export_policy, policy_weights
+from ccpp_planner.game.coverage_game import reachable_cells
+from ccpp_planner.game.grid import VISITED
+from ccpp_planner.game.maps import parse_map_spec
+from ccpp_planner.game.search import action_towards
+from ccpp_planner.policies.base import Policy
+from ccpp_planner.policies.dqn import default_model
+from ccpp_planner.policies.play import play_episode
+from ccpp_planner.policies.registry import make_policy
+from ccpp_planner.policies.rollout import WarnsdorffTiesPlanner
+
+V3 = default_model().with_name('ccpp_v3_scale.pt')
+MOVE_COST = 1e-3  # RolloutPlanner's: a rollout scores cells covered minus 1e-3 a move
+
+
+def shipped_v3() -> torch.nn.Module:
+    network = make_network(MultiScaleObservation().spec)
+    network.load_state_dict(policy_weights(V3, network))
+    network.eval()
+    return network
+
+
+def moves_per_cell(results) -> np.ndarray:
+    return np.array([r.moves / max(r.reachable - 1, 1) if r.complete else np.nan
+                     for r in results])
+
+
+# --- DAgger from warnsdorff-ties ------------------------------------------------------------
+
+def dagger_round(args) -> None:
+    episodes = round_episodes(ScaleConfig(games=args.games, families=args.families), args.round)
+    start = time.time()
+    labels = label_round(Path(args.driver), episodes, 0.05, args.jobs, 1 + args.round,
+                         teacher='warnsdorff-ties')
+    save_labels(Path(args.out), labels)
+    print(f'{len(labels[2])} labels from {len(episodes)} games in {time.time() - start:.0f} s')
+
+
+def fine_tune_and_score(args) -> None:
+    torch.set_num_threads(args.jobs)
+    network = shipped_v3()
+    parts = [load_labels(Path(p)) for p in args.labels.split(',')]
+    labels = tuple(np.concatenate([part[i] for part in parts]) for i in range(3))
+    losses = fine_tune(network, labels, args.epochs, args.lr, 0.2, seed=7)
+    print(f'{args.name}: {len(labels[2])} labels, epoch losses {np.round(losses, 4).tolist()}')
+    out = Path(args.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    model = export_policy(network, MultiScaleObservation().spec, out / f'{args.name}-policy.pt')
+    torch.set_num_threads(1)
+    for spec in args.maps.split(','):
+        episodes = list(parse_map_spec(spec))
+        mine = moves_per_cell([play_episode(make_policy('dqn+safety', model=model), e)
+                               for e in episodes])
+        alone = np.mean([play_episode(make_policy('dqn', model=model), e).coverage
+                         for e in episodes])
+        line = [f'{spec}: dqn+safety {np.nanmean(mine):.4f}, alone {100 * alone:.1f} %']
+        for reference in ('warnsdorff-bt', 'warnsdorff-ties'):
+            theirs = moves_per_cell([play_episode(make_policy(reference), e) for e in episodes])
+            line.append(f'{reference} {np.nanmean(theirs):.4f} (better '
+                        f'{int((mine < theirs - 1e-9).sum())} / worse '
+                        f'{int((mine > theirs + 1e-9).sum())})')
+        print('; '.join(line), flush=True)
+
+
+# --- the ties alone -------------------------------------------------------------------------
+
+class TieRecorder(WarnsdorffTiesPlanner):
+    """warnsdorff-ties that keeps each tie: observation, tied moves' rollout scores, first."""
+
+    def __init__(self) -> None:
+        super().__init__(0)
+        self.observation = MultiScaleObservation()
+        self.ties_seen: List[tuple] = []
+
+    def reset(self, known, robot, budget_left):
+        self.observation = MultiScaleObservation()  # a fresh heading
+        return super().reset(known, robot, budget_left)
+
+    def act(self, known, robot, budget_left):
+        self.current = self.observation.build(known[None], np.array([robot]),
+                                              np.array([budget_left]))
+        return super().act(known, robot, budget_left)
+
+    def settle_tie(self, tied, known, robot):
+        scores = self.tie_scores(known, robot, tied)
+        kept = np.full(4, np.nan, dtype=np.float32)
+        kept[tied] = scores[tied]
+        self.ties_seen.append((self.current[0][0], self.current[1][0], kept, tied[0]))
+        return max(tied, key=lambda action: scores[action])
+
+
+def record_game(spec: str) -> List[tuple]:
+    recorder = TieRecorder()
+    for episode in parse_map_spec(spec):
+        play_episode(recorder, episode)
+    return [tie + (spec,) for tie in recorder.ties_seen]
+
+
+def record(args) -> None:
+    specs = []
+    for number, family in enumerate(args.families.split(',')):
+        kind, side = family.split(':')
+        specs += [f'{kind}:1:{args.seed * 1000 + 100 * number + game}:{side}'
+                  for game in range(args.games)]
+    start = time.time()
+    with ProcessPoolExecutor(args.jobs) as pool:
+        ties = [tie for part in pool.map(record_game, specs) for tie in part]
+    np.savez(args.out, planes=np.stack([t[0] for t in ties]),
+             features=np.stack([t[1] for t in ties]), scores=np.stack([t[2] for t in ties]),
+             first=np.array([t[3] for t in ties]), game=np.array([t[4] for t in ties]))
+    scores, first = np.stack([t[2] for t in ties]), np.array([t[3] for t in ties])
+    best = np.nanmax(scores, axis=1)
+    disputed = best - scores[np.arange(len(ties)), first] > 1e-6
+    print(f'{len(ties)} ties in {len(specs)} games ({time.time() - start:.0f} s); the rollout '
+          f'overrules the first in its order in {disputed.sum()} ({100 * disputed.mean():.1f} %)')
+
+
+def score_ties(network, planes, features, scores, first, tag: str) -> None:
+    with torch.no_grad():
+        q = np.concatenate([network(torch.from_numpy(planes[i:i + 1024]).float(),
+                                    torch.from_numpy(features[i:i + 1024])).numpy()
+                            for i in range(0, len(scores), 1024)])
+    q = np.where(np.isnan(scores), -np.inf, q)
+    best = np.nanmax(scores, axis=1)
+    is_best = np.abs(np.nan_to_num(scores, nan=-1e9) - best[:, None]) < 1e-6
+    rows, pick = np.arange(len(scores)), q.argmax(axis=1)
+    disputed = ~is_best[rows, first]
+    # Regret in moves, capped at 50 (a rollout that misses a cell scores 1000 moves worse).
+    regret = np.minimum(best[:, None] - scores, 0.05) / MOVE_COST
+    print(f'{tag}: {len(scores)} ties, a best move {is_best[rows, pick].mean():.4f} (the first '
+          f'in order: {is_best[rows, first].mean():.4f}); of {disputed.sum()} disputed '
+          f'{is_best[rows, pick][disputed].mean():.4f}; leaves the first in '
+          f'{(pick != first).mean():.4f}; regret {regret[rows, pick].mean():.3f} moves a tie '
+          f'(the first: {regret[rows, first].mean():.3f})', flush=True)
+
+
+def rank_loss(q: torch.Tensor, scores: torch.Tensor) -> torch.Tensor:
+    """Each tied move's Q below the best tied move's by its rollout regret (moves / 10, ≤ 1)."""
+    legal = ~torch.isnan(scores)
+    value = torch.nan_to_num(scores, nan=0.0) / MOVE_COST
+    best = torch.where(legal, value, torch.full_like(value, -1e9)).max(1, keepdim=True).values
+    gap = torch.clamp(best - value, max=10.0) / 10.0
+    q_best = torch.where(legal & (gap == 0), q, torch.full_like(q, -1e9)).max(1, keepdim=True)
+    residual = q - (q_best.values.detach() - gap)
+    return torch.where(legal, residual ** 2, torch.zeros_like(q)).sum(1).mean()
+
+
+def probe(args) -> None:
+    torch.set_num_threads(args.jobs)
+    data = np.load(args.ties)
+    planes, features, scores, first = (data[k] for k in ('planes', 'features', 'scores', 'first'))
+    game_number = np.array([int(spec.split(':')[2]) % 100 for spec in data['game']])
+    train_games = args.held_out_from if args.train_games is None else args.train_games
+    train, test = game_number < train_games, game_number >= args.held_out_from
+    for extra in args.train_extra:  # more training ties, from other seeds' games
+        more = np.load(extra)
+        planes, features, scores, first = (np.concatenate([a, more[k]]) for a, k in zip(
+            (planes, features, scores, first), ('planes', 'features', 'scores', 'first')))
+        train = np.concatenate([train, np.ones(len(more['first']), dtype=bool)])
+        test = np.concatenate([test, np.zeros(len(more['first']), dtype=bool)])
+    print(f'{train.sum()} training ties, {test.sum()} held-out')
+    network = shipped_v3()
+    score_ties(network, planes[test], features[test], scores[test], first[test], 'v3')
+    tensors = [torch.from_numpy(a[train]) for a in (planes, features, scores)]
+    optimizer = torch.optim.Adam(network.parameters(), lr=args.lr)
+    generator = torch.Generator().manual_seed(0)
+    for epoch in range(args.epochs):
+        network.train()
+        order = torch.randperm(len(tensors[2]), generator=generator)
+        for begin in range(0, len(order), 256):
+            index = order[begin:begin + 256]
+            q = network(tensors[0][index].float(), tensors[1][index])
+            loss = (set_margin_loss(q, tensors[2][index], 0.2) if args.loss == 'margin'
+                    else rank_loss(q, tensors[2][index]))
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+        network.eval()
+        score_ties(network, planes[test], features[test], scores[test], first[test],
+                   f'epoch {epoch + 1}, held-out games')
+
+
+# --- the offline tour as a teacher ----------------------------------------------------------
+
+class TourLabeller(Policy):
+    """Drives with dqn+safety; every `every` moves labels the state with the tour's first move."""
+
+    def __init__(self, episode, every: int, seconds: float) -> None:
+        self.driver = make_policy('dqn+safety')
+        self.every, self.seconds = every, seconds
+        self.cells = np.argwhere(reachable_cells(np.asarray(episode.obstacles, bool),
+                                                 episode.start))
+        self.index = {(int(r), int(c)): i for i, (r, c) in enumerate(self.cells)}
+        self.distances, self.predecessors = grid_distances(self.cells)
+        self.labels: List[tuple] = []
+        self.moves = 0
+
+    def reset(self, known, robot, budget_left):
+        self.driver.reset(known, robot, budget_left)
+        self.moves = 0
+
+    def tour_move(self, known, robot, seed: int):
+        unvisited = [i for i, (r, c) in enumerate(self.cells.tolist())
+                     if known[r, c] != VISITED and (r, c) != tuple(robot)]
+        if not unvisited:
+            return None
+        cities = [self.index[tuple(robot)]] + unvisited
+        order = solve_open_path(self.distances[np.ix_(cities, cities)], 0, self.seconds, seed)
+        step = route(self.predecessors, cities[0], cities[order[1]])[0]
+        return action_towards(robot, (int(self.cells[step, 0]), int(self.cells[step, 1])))
+
+    def act(self, known, robot, budget_left):
+        q = self.driver.q_values(known, robot, budget_left)
+        move = self.driver.decide(q, known, robot)
+        if self.moves % self.every == 0:
+            start = time.time()
+            first, second = self.tour_move(known, robot, 1), self.tour_move(known, robot, 2)
+            if first is not None:
+                self.labels.append((first, second, int(np.argmax(q)),
+                                    (time.time() - start) / 2))
+        self.moves += 1
+        return move
+
+
+def tour_game(job) -> List[tuple]:
+    spec, every, seconds = job
+    labels: List[tuple] = []
+    for episode in parse_map_spec(spec):
+        labeller = TourLabeller(episode, every, seconds)
+        play_episode(labeller, episode)
+        labels += labeller.labels
+    return labels
+
+
+def tour_teacher(args) -> None:
+    kind, games, seed, side = args.spec.split(':')
+    jobs = [(f'{kind}:1:{int(seed) * 1000 + game}:{side}', args.every, args.seconds)
+            for game in range(int(games))]
+    with ProcessPoolExecutor(args.jobs) as pool:
+        labels = np.array([label for part in pool.map(tour_game, jobs) for label in part])
+    print(json.dumps({'spec': args.spec, 'states': len(labels),
+                      'teacher_agrees_with_itself': round(float(np.mean(
+                          labels[:, 0] == labels[:, 1])), 3),
+                      'v3_agrees_with_teacher': round(float(np.mean(
+                          labels[:, 2] == labels[:, 0])), 3),
+                      'seconds_a_label': round(float(np.mean(labels[:, 3])), 2)}))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--jobs', type=int, default=2)
+    commands = parser.add_subparsers(dest='command', required=True)
+    c = commands.add_parser('dagger-round')
+    c.add_argument('families')
+    c.add_argument('games', type=int)
+    c.add_argument('round', type=int)
+    c.add_argument('out')
+    c.add_argument('--driver', default=str(V3))
+    c.set_defaults(run=dagger_round)
+    c = commands.add_parser('fine-tune')
+    c.add_argument('labels')
+    c.add_argument('name')
+    c.add_argument('--maps', default='garden:12:21:32,rooms:6:21:40,field:6:21:48')
+    c.add_argument('--lr', type=float, default=3e-4)
+    c.add_argument('--epochs', type=int, default=4)
+    c.add_argument('--out-dir', default='runs/tie-study')
+    c.set_defaults(run=fine_tune_and_score)
+    c = commands.add_parser('record')
+    c.add_argument('families')
+    c.add_argument('games', type=int)
+    c.add_argument('seed', type=int)
+    c.add_argument('out')
+    c.set_defaults(run=record)
+    c = commands.add_parser('probe')
+    c.add_argument('ties')
+    c.add_argument('--lr', type=float, default=3e-4)
+    c.add_argument('--epochs', type=int, default=6)
+    c.add_argument('--held-out-from', type=int, default=16)
+    c.add_argument('--loss', choices=('margin', 'rank'), default='margin')
+    c.add_argument('--train-games', type=int, help='train on the games numbered below this')
+    c.add_argument('--train-extra', nargs='*', default=[], help='more training ties (.npz)')
+    c.set_defaults(run=probe)
+    c = commands.add_parser('tour-teacher')
+    c.add_argument('spec', help='kind:games:seed:side')
+    c.add_argument('--every', type=int, default=40)
+    c.add_argument('--seconds', type=float, default=1.0)
+    c.set_defaults(run=tour_teacher)
+    args = parser.parse_args()
+    args.run(args)
+
+
+if __name__ == '__main__':
+    main()
