@@ -34,6 +34,7 @@ import numpy as np
 import torch
 
 from ccpp_learning.dagger import fine_tune, load_labels, save_labels, set_margin_loss
+from ccpp_learning.evaluation import sign_test, summarise
 from ccpp_learning.offline import grid_distances, route, solve_open_path
 from ccpp_learning.scale_dagger import label_round, round_episodes, ScaleConfig
 from ccpp_planner.dqn.networks import make_network
@@ -44,12 +45,12 @@ from ccpp_planner.game.grid import VISITED
 from ccpp_planner.game.maps import parse_map_spec
 from ccpp_planner.game.search import action_towards
 from ccpp_planner.policies.base import Policy
-from ccpp_planner.policies.dqn import default_model
+from ccpp_planner.policies.dqn import MODEL_SET, model_set
 from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import make_policy
 from ccpp_planner.policies.rollout import WarnsdorffTiesPlanner
 
-V3 = default_model().with_name('ccpp_v3_scale.pt')
+V3 = model_set(MODEL_SET['ccpp'])[-1][1]  # the shipped network for robot-sized areas
 MOVE_COST = 1e-3  # RolloutPlanner's: a rollout scores cells covered minus 1e-3 a move
 
 
@@ -58,11 +59,6 @@ def shipped_v3() -> torch.nn.Module:
     network.load_state_dict(policy_weights(V3, network))
     network.eval()
     return network
-
-
-def moves_per_cell(results) -> np.ndarray:
-    return np.array([r.moves / max(r.reachable - 1, 1) if r.complete else np.nan
-                     for r in results])
 
 
 # --- DAgger from warnsdorff-ties ------------------------------------------------------------
@@ -89,16 +85,16 @@ def fine_tune_and_score(args) -> None:
     torch.set_num_threads(1)
     for spec in args.maps.split(','):
         episodes = list(parse_map_spec(spec))
-        mine = moves_per_cell([play_episode(make_policy('dqn+safety', model=model), e)
-                               for e in episodes])
-        alone = np.mean([play_episode(make_policy('dqn', model=model), e).coverage
-                         for e in episodes])
-        line = [f'{spec}: dqn+safety {np.nanmean(mine):.4f}, alone {100 * alone:.1f} %']
+        mine = [play_episode(make_policy('dqn+safety', model=model), e) for e in episodes]
+        alone = summarise([play_episode(make_policy('dqn', model=model), e)
+                           for e in episodes])['coverage_mean']
+        line = [f'{spec}: dqn+safety {summarise(mine)["moves_per_cell_at_full"]:.4f}, '
+                f'alone {100 * alone:.1f} %']
         for reference in ('warnsdorff-bt', 'warnsdorff-ties'):
-            theirs = moves_per_cell([play_episode(make_policy(reference), e) for e in episodes])
-            line.append(f'{reference} {np.nanmean(theirs):.4f} (better '
-                        f'{int((mine < theirs - 1e-9).sum())} / worse '
-                        f'{int((mine > theirs + 1e-9).sum())})')
+            theirs = [play_episode(make_policy(reference), e) for e in episodes]
+            versus = sign_test(mine, theirs)
+            line.append(f'{reference} {summarise(theirs)["moves_per_cell_at_full"]:.4f} '
+                        f'(better {versus["better"]} / worse {versus["worse"]})')
         print('; '.join(line), flush=True)
 
 
@@ -145,10 +141,10 @@ def record(args) -> None:
     start = time.time()
     with ProcessPoolExecutor(args.jobs) as pool:
         ties = [tie for part in pool.map(record_game, specs) for tie in part]
-    np.savez(args.out, planes=np.stack([t[0] for t in ties]),
-             features=np.stack([t[1] for t in ties]), scores=np.stack([t[2] for t in ties]),
-             first=np.array([t[3] for t in ties]), game=np.array([t[4] for t in ties]))
     scores, first = np.stack([t[2] for t in ties]), np.array([t[3] for t in ties])
+    np.savez(args.out, planes=np.stack([t[0] for t in ties]),
+             features=np.stack([t[1] for t in ties]), scores=scores, first=first,
+             game=np.array([t[4] for t in ties]))
     best = np.nanmax(scores, axis=1)
     disputed = best - scores[np.arange(len(ties)), first] > 1e-6
     print(f'{len(ties)} ties in {len(specs)} games ({time.time() - start:.0f} s); the rollout '
