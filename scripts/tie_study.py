@@ -1,6 +1,6 @@
 """Can the network learn what warnsdorff-ties knows? The study behind docs/benchmark.md §1b.
 
-Four commands, each printing the figures the docs quote (all on training or held-out seed 21
+Six commands, each printing the figures the docs quote (all on training or held-out seed 21
 maps, never the benchmark's seeds 11 and 7):
 
     python scripts/tie_study.py dagger-round FAMILIES GAMES ROUND OUT.npz [--driver POLICY.pt]
@@ -15,6 +15,9 @@ maps, never the benchmark's seeds 11 and 7):
     python scripts/tie_study.py probe TIES.npz [--held-out-from 16 --loss margin|rank
                                                --train-games N --train-extra MORE.npz ...]
         fine-tune v3 on the ties of the first games of each family (and MORE); score the rest
+    python scripts/tie_study.py probe-view TIES.npz [--radius 16 --symmetries ...]
+        a CNN on the known map at full resolution around the robot, told warnsdorff-bt's own
+        choice, trained on the same ties; and two simple rules (the longest or shortest ray)
     python scripts/tie_study.py tour-teacher SPEC [--every 40 --seconds 1.0]
         the offline tour as a teacher: at states v3 drives to, the first move of an LKH-3 path
         through every unvisited cell of the true map, solved twice with two seeds
@@ -41,7 +44,7 @@ from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.observation import MultiScaleObservation
 from ccpp_planner.dqn.policy_file import export_policy, policy_weights
 from ccpp_planner.game.coverage_game import reachable_cells
-from ccpp_planner.game.grid import VISITED
+from ccpp_planner.game.grid import ACTION_STEPS, FREE, OBSTACLE, UNKNOWN, VISITED
 from ccpp_planner.game.maps import parse_map_spec
 from ccpp_planner.game.search import action_towards
 from ccpp_planner.policies.base import Policy
@@ -51,6 +54,7 @@ from ccpp_planner.policies.registry import make_policy
 from ccpp_planner.policies.rollout import WarnsdorffTiesPlanner
 
 V3 = model_set(MODEL_SET['ccpp'])[-1][1]  # the shipped network for robot-sized areas
+KNOWN_SIDE, OUTSIDE = 64, 255  # `record` keeps each tie's known map in a 64 × 64 square
 MOVE_COST = 1e-3  # RolloutPlanner's: a rollout scores cells covered minus 1e-3 a move
 
 
@@ -121,7 +125,8 @@ class TieRecorder(WarnsdorffTiesPlanner):
         scores = self.tie_scores(known, robot, tied)
         kept = np.full(4, np.nan, dtype=np.float32)
         kept[tied] = scores[tied]
-        self.ties_seen.append((self.current[0][0], self.current[1][0], kept, tied[0]))
+        self.ties_seen.append((self.current[0][0], self.current[1][0], kept, tied[0],
+                               padded_known(known), tuple(robot)))
         return max(tied, key=lambda action: scores[action])
 
 
@@ -130,6 +135,13 @@ def record_game(spec: str) -> List[tuple]:
     for episode in parse_map_spec(spec):
         play_episode(recorder, episode)
     return [tie + (spec,) for tie in recorder.ties_seen]
+
+
+def padded_known(known: np.ndarray) -> np.ndarray:
+    """Return the known map in a KNOWN_SIDE square from its top-left corner, OUTSIDE beyond."""
+    square = np.full((KNOWN_SIDE, KNOWN_SIDE), OUTSIDE, dtype=np.uint8)
+    square[:known.shape[0], :known.shape[1]] = known
+    return square
 
 
 def record(args) -> None:
@@ -144,7 +156,8 @@ def record(args) -> None:
     scores, first = np.stack([t[2] for t in ties]), np.array([t[3] for t in ties])
     np.savez(args.out, planes=np.stack([t[0] for t in ties]),
              features=np.stack([t[1] for t in ties]), scores=scores, first=first,
-             game=np.array([t[4] for t in ties]))
+             known=np.stack([t[4] for t in ties]), robot=np.array([t[5] for t in ties]),
+             game=np.array([t[6] for t in ties]))
     best = np.nanmax(scores, axis=1)
     disputed = best - scores[np.arange(len(ties)), first] > 1e-6
     print(f'{len(ties)} ties in {len(specs)} games ({time.time() - start:.0f} s); the rollout '
@@ -214,6 +227,145 @@ def probe(args) -> None:
         network.eval()
         score_ties(network, planes[test], features[test], scores[test], first[test],
                    f'epoch {epoch + 1}, held-out games')
+
+
+# --- the ties from a full-resolution view -----------------------------------------------------
+
+class TieViewNet(torch.nn.Module):
+    """A small CNN that scores the four moves from the known map at full resolution.
+
+    Besides the view around the robot it is told the tied moves and warnsdorff-bt's own choice.
+    """
+
+    def __init__(self, extra: int) -> None:
+        super().__init__()
+        nn = torch.nn
+        self.conv = nn.Sequential(
+            nn.Conv2d(4, 32, 3, padding=1), nn.ReLU(), nn.Conv2d(32, 32, 3, padding=1), nn.ReLU(),
+            nn.MaxPool2d(2), nn.Conv2d(32, 64, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
+            nn.Conv2d(64, 64, 3, padding=1), nn.ReLU(), nn.AdaptiveAvgPool2d(4), nn.Flatten())
+        self.head = nn.Sequential(nn.Linear(64 * 16 + 8 + extra, 256), nn.ReLU(),
+                                  nn.Linear(256, 4))
+
+    def forward(self, view: torch.Tensor, extra: torch.Tensor) -> torch.Tensor:
+        return self.head(torch.cat([self.conv(view), extra], 1))
+
+
+def views(known: np.ndarray, robot: np.ndarray, radius: int) -> np.ndarray:
+    """Egocentric full-resolution crops: obstacle or outside, free, visited, unknown."""
+    side = 2 * radius + 1
+    padded = np.pad(known, ((0, 0), (radius, radius), (radius, radius)), constant_values=OUTSIDE)
+    crops = np.stack([padded[i, r:r + side, c:c + side] for i, (r, c) in enumerate(robot)])
+    return np.stack([(crops == OUTSIDE) | (crops == OBSTACLE), crops == FREE, crops == VISITED,
+                     crops == UNKNOWN], 1).astype(np.float32)
+
+
+def symmetry(turns: int, mirror: bool) -> np.ndarray:
+    """Return where each move goes when the view is mirrored and turned.
+
+    The view is mirrored left-right first, then turned `turns` quarter turns as np.rot90 turns
+    it; entry m is the index of move m (up, down, left, right) afterwards.
+    """
+    moved = []
+    for step in ACTION_STEPS:
+        row, col = int(step[0]), int(-step[1] if mirror else step[1])
+        for _ in range(turns):
+            row, col = -col, row
+        moved.append(next(a for a, s in enumerate(ACTION_STEPS.tolist()) if s == [row, col]))
+    return np.array(moved)
+
+
+def transformed(view: np.ndarray, turns: int, mirror: bool) -> np.ndarray:
+    return np.ascontiguousarray(np.rot90(view[..., ::-1] if mirror else view, turns, (-2, -1)))
+
+
+def ray_lengths(known: np.ndarray, robot, moves) -> dict:
+    """Cells not yet known blocked from the robot along each move: the simple rules' feature."""
+    rays = {}
+    for move in moves:
+        (row, col), length = robot, 0
+        while True:
+            row, col = row + ACTION_STEPS[move][0], col + ACTION_STEPS[move][1]
+            if known[row, col] not in (UNKNOWN, FREE):  # OUTSIDE pads every map's far edges
+                break
+            length += 1
+        rays[move] = length
+    return rays
+
+
+def probe_view(args) -> None:
+    torch.set_num_threads(args.jobs)
+    names = ('known', 'robot', 'scores', 'first', 'features')
+    parts = [np.load(path) for path in [args.ties] + args.train_extra]
+    known, robot, scores, first, features = (np.concatenate([p[k] for p in parts]) for k in names)
+    # Held out: the games numbered from --held-out-from of the first file; the extra files train.
+    game = np.concatenate([np.array([int(spec.split(':')[2]) % 100 for spec in parts[0]['game']])]
+                          + [np.zeros(len(p['first']), dtype=int) for p in parts[1:]])
+    tied = ~np.isnan(scores)
+    chosen = tied.sum(1) >= 2  # the few ties of one move left are not choices
+    known, robot, scores, first, tied, features, game = (
+        a[chosen] for a in (known, robot, scores, first, tied, features, game))
+    best = np.nanmax(scores, axis=1)
+    is_best = tied & (np.abs(np.nan_to_num(scores, nan=-1e9) - best[:, None]) < 1e-6)
+    regret = np.minimum(best[:, None] - np.nan_to_num(scores, nan=-1e9), 0.05) / MOVE_COST
+    test = game >= args.held_out_from
+    rows = np.where(test)[0]
+    disputed = ~is_best[rows, first[rows]]
+
+    def report(pick: np.ndarray, tag: str) -> None:
+        right = is_best[rows, pick]
+        print(f'{tag}: a best move {right.mean():.4f}; of {disputed.sum()} disputed '
+              f'{right[disputed].mean():.3f}; leaves the first '
+              f'{(pick != first[rows]).mean():.3f}; regret {regret[rows, pick].mean():.3f} '
+              'moves a tie', flush=True)
+
+    report(first[rows], 'always the first in order')
+    for rule, sign in (('the longest ray', 1), ('the shortest ray', -1)):
+        picks = []
+        for i in rows:
+            rays = ray_lengths(known[i], robot[i], np.where(tied[i])[0])
+            picks.append(max(rays, key=lambda m: (sign * rays[m], m == first[i])))
+        report(np.array(picks), f'rule: {rule} of not-yet-visited cells')
+
+    view = views(known, robot, args.radius)
+    hint = np.concatenate([np.eye(4, dtype=np.float32)[first], tied.astype(np.float32)], 1)
+    network = TieViewNet(0 if args.symmetries else features.shape[1])
+    optimizer = torch.optim.Adam(network.parameters(), lr=args.lr, weight_decay=1e-4)
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+
+    def batch(index, turns=0, mirror=False):
+        v, h, b, t = view[index], hint[index], is_best[index], tied[index]
+        if turns or mirror:
+            back = np.argsort(symmetry(turns, mirror))  # new move m was move back[m]
+            v = transformed(v, turns, mirror)
+            h = np.concatenate([h[:, :4][:, back], h[:, 4:][:, back]], 1)
+            b, t = b[:, back], t[:, back]
+        if not args.symmetries:
+            h = np.concatenate([h, features[index]], 1)
+        return torch.from_numpy(v), torch.from_numpy(h), torch.from_numpy(b), torch.from_numpy(t)
+
+    train = np.where(~test)[0]
+    print(f'{len(train)} training ties, {len(rows)} held-out; view {2 * args.radius + 1} cells '
+          f'a side, {"the 8 symmetries" if args.symmetries else "with v3 features"}')
+    for epoch in range(args.epochs):
+        network.train()
+        rng.shuffle(train)
+        for begin in range(0, len(train), 128):
+            turns, mirror = ((int(rng.integers(4)), bool(rng.integers(2))) if args.symmetries
+                             else (0, False))
+            v, h, b, t = batch(train[begin:begin + 128], turns, mirror)
+            q = network(v, h).masked_fill(~t, -1e9)
+            target = b.float() / b.float().sum(1, keepdim=True)
+            loss = -(target * torch.log_softmax(q, 1)).sum(1).mean()
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+        network.eval()
+        with torch.no_grad():
+            v, h, _, t = batch(rows)
+            pick = network(v, h).masked_fill(~t, -1e9).argmax(1).numpy()
+        report(pick, f'epoch {epoch + 1}, held-out games')
 
 
 # --- the offline tour as a teacher ----------------------------------------------------------
@@ -316,6 +468,15 @@ def main() -> None:
     c.add_argument('--train-games', type=int, help='train on the games numbered below this')
     c.add_argument('--train-extra', nargs='*', default=[], help='more training ties (.npz)')
     c.set_defaults(run=probe)
+    c = commands.add_parser('probe-view')
+    c.add_argument('ties', help='ties recorded by `record`, with their known maps')
+    c.add_argument('--radius', type=int, default=16)
+    c.add_argument('--symmetries', action='store_true', help='train on the 8 mirrored turns')
+    c.add_argument('--lr', type=float, default=1e-3)
+    c.add_argument('--epochs', type=int, default=12)
+    c.add_argument('--held-out-from', type=int, default=16)
+    c.add_argument('--train-extra', nargs='*', default=[], help='more training ties (.npz)')
+    c.set_defaults(run=probe_view)
     c = commands.add_parser('tour-teacher')
     c.add_argument('spec', help='kind:games:seed:side')
     c.add_argument('--every', type=int, default=40)
