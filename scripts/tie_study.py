@@ -1,6 +1,6 @@
 """Can the network learn what warnsdorff-ties knows? The study behind docs/benchmark.md §1b.
 
-Six commands, each printing the figures the docs quote (all on training or held-out seed 21
+Seven commands, each printing the figures the docs quote (all on training or held-out seed 21
 maps, never the benchmark's seeds 11 and 7):
 
     python scripts/tie_study.py dagger-round FAMILIES GAMES ROUND OUT.npz [--driver POLICY.pt]
@@ -18,6 +18,8 @@ maps, never the benchmark's seeds 11 and 7):
     python scripts/tie_study.py probe-view TIES.npz [--radius 16 --symmetries ...]
         a CNN on the known map at full resolution around the robot, told warnsdorff-bt's own
         choice, trained on the same ties; and two simple rules (the longest or shortest ray)
+    python scripts/tie_study.py escapes SPEC,... [--policies A,B]
+        where each planner's extra moves go: its walks back over covered cells, by length
     python scripts/tie_study.py tour-teacher SPEC [--every 40 --seconds 1.0]
         the offline tour as a teacher: at states v3 drives to, the first move of an LKH-3 path
         through every unvisited cell of the true map, solved twice with two seeds
@@ -36,6 +38,7 @@ from typing import List
 import numpy as np
 import torch
 
+from ccpp_learning.bench import for_episode, make_bench_policy
 from ccpp_learning.dagger import fine_tune, load_labels, save_labels, set_margin_loss
 from ccpp_learning.evaluation import sign_test, summarise
 from ccpp_learning.offline import grid_distances, route, solve_open_path
@@ -368,6 +371,43 @@ def probe_view(args) -> None:
         report(pick, f'epoch {epoch + 1}, held-out games')
 
 
+# --- where the extra moves go ---------------------------------------------------------------
+
+def trips(covered_after_move: List[int]) -> List[int]:
+    """Return the lengths of the runs of moves that cover no new cell (the walks back)."""
+    lengths, run = [], 0
+    for before, after in zip(covered_after_move, covered_after_move[1:]):
+        if after > before:
+            if run:
+                lengths.append(run)
+            run = 0
+        else:
+            run += 1
+    return lengths + ([run] if run else [])
+
+
+def escape_game(job) -> List[int]:
+    name, spec = job
+    policy = make_bench_policy(name, 0, {'offline_seconds': 5.0})  # 5 s a map, as the bench's
+    return [length for episode in parse_map_spec(spec) for length in trips(
+        play_episode(for_episode(policy, episode), episode).coverage_after_move)]
+
+
+def escapes(args) -> None:
+    specs = [f'{kind}:1:{int(seed) * 1000 + game}:{side}' for kind, games, seed, side in
+             [spec.split(':') for spec in args.maps.split(',')] for game in range(int(games))]
+    cells = sum(int(reachable_cells(np.asarray(e.obstacles, bool), e.start).sum()) - 1
+                for spec in specs for e in parse_map_spec(spec))
+    for name in args.policies.split(','):
+        with ProcessPoolExecutor(args.jobs) as pool:
+            lengths = np.array([n for part in pool.map(escape_game, [(name, s) for s in specs])
+                                for n in part])
+        print(f'{name}: {lengths.sum() / cells:.4f} walk-back moves a reachable cell in '
+              f'{len(lengths)} walks back (median {np.median(lengths):.0f} moves); walks of 10 '
+              f'or more moves hold {lengths[lengths >= 10].sum() / lengths.sum():.3f} of them, '
+              f'of 30 or more {lengths[lengths >= 30].sum() / lengths.sum():.3f}', flush=True)
+
+
 # --- the offline tour as a teacher ----------------------------------------------------------
 
 class TourLabeller(Policy):
@@ -477,6 +517,10 @@ def main() -> None:
     c.add_argument('--held-out-from', type=int, default=16)
     c.add_argument('--train-extra', nargs='*', default=[], help='more training ties (.npz)')
     c.set_defaults(run=probe_view)
+    c = commands.add_parser('escapes')
+    c.add_argument('maps', help='kind:games:seed:side,...')
+    c.add_argument('--policies', default='warnsdorff-bt,warnsdorff-ties,dqn+safety,offline')
+    c.set_defaults(run=escapes)
     c = commands.add_parser('tour-teacher')
     c.add_argument('spec', help='kind:games:seed:side')
     c.add_argument('--every', type=int, default=40)
