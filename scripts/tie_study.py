@@ -18,7 +18,7 @@ maps, never the benchmark's seeds 11 and 7):
     python scripts/tie_study.py probe-view TIES.npz [--radius 16 --symmetries ...]
         a CNN on the known map at full resolution around the robot, told warnsdorff-bt's own
         choice, trained on the same ties; and two simple rules (the longest or shortest ray)
-    python scripts/tie_study.py escapes SPEC,... [--policies A,B]
+    python scripts/tie_study.py escapes SPEC [--policies A,B]
         where each planner's extra moves go: its walks back over covered cells, by length
     python scripts/tie_study.py tour-teacher SPEC [--every 40 --seconds 1.0]
         the offline tour as a teacher: at states v3 drives to, the first move of an LKH-3 path
@@ -387,25 +387,25 @@ def trips(covered_after_move: List[int]) -> List[int]:
 
 
 def escape_game(job) -> List[int]:
-    name, spec = job
+    name, spec, index = job
+    episode = list(parse_map_spec(spec))[index]
     policy = make_bench_policy(name, 0, {'offline_seconds': 5.0})  # 5 s a map, as the bench's
-    return [length for episode in parse_map_spec(spec) for length in trips(
-        play_episode(for_episode(policy, episode), episode).coverage_after_move)]
+    return trips(play_episode(for_episode(policy, episode), episode).coverage_after_move)
 
 
 def escapes(args) -> None:
-    specs = [f'{kind}:1:{int(seed) * 1000 + game}:{side}' for kind, games, seed, side in
-             [spec.split(':') for spec in args.maps.split(',')] for game in range(int(games))]
+    episodes = list(parse_map_spec(args.maps))
     cells = sum(int(reachable_cells(np.asarray(e.obstacles, bool), e.start).sum()) - 1
-                for spec in specs for e in parse_map_spec(spec))
+                for e in episodes)
     for name in args.policies.split(','):
+        jobs = [(name, args.maps, index) for index in range(len(episodes))]
         with ProcessPoolExecutor(args.jobs) as pool:
-            lengths = np.array([n for part in pool.map(escape_game, [(name, s) for s in specs])
-                                for n in part])
-        print(f'{name}: {lengths.sum() / cells:.4f} walk-back moves a reachable cell in '
-              f'{len(lengths)} walks back (median {np.median(lengths):.0f} moves); walks of 10 '
-              f'or more moves hold {lengths[lengths >= 10].sum() / lengths.sum():.3f} of them, '
-              f'of 30 or more {lengths[lengths >= 30].sum() / lengths.sum():.3f}', flush=True)
+            lengths = np.array([n for part in pool.map(escape_game, jobs) for n in part])
+        print(f'{args.maps} {name}: {lengths.sum() / cells:.4f} walk-back moves a reachable '
+              f'cell in {len(lengths)} walks back (median {np.median(lengths):.0f} moves); walks '
+              f'of 10 or more moves hold {lengths[lengths >= 10].sum() / lengths.sum():.3f} of '
+              f'them, of 30 or more {lengths[lengths >= 30].sum() / lengths.sum():.3f}',
+              flush=True)
 
 
 # --- the offline tour as a teacher ----------------------------------------------------------
@@ -518,11 +518,12 @@ def main() -> None:
     c.add_argument('--train-extra', nargs='*', default=[], help='more training ties (.npz)')
     c.set_defaults(run=probe_view)
     c = commands.add_parser('escapes')
-    c.add_argument('maps', help='kind:games:seed:side,...')
+    c.add_argument('maps', help="a --maps spec, as ccpp-bench's")
     c.add_argument('--policies', default='warnsdorff-bt,warnsdorff-ties,dqn+safety,offline')
     c.set_defaults(run=escapes)
     c = commands.add_parser('tour-teacher')
-    c.add_argument('spec', help='kind:games:seed:side')
+    c.add_argument('spec', help='kind:games:seed:side: the first map of seeds seed × 1000 + '
+                   '0 .. games − 1')
     c.add_argument('--every', type=int, default=40)
     c.add_argument('--seconds', type=float, default=1.0)
     c.set_defaults(run=tour_teacher)
