@@ -167,18 +167,26 @@ def record(args) -> None:
           f'overrules the first in its order in {disputed.sum()} ({100 * disputed.mean():.1f} %)')
 
 
+def tie_outcomes(scores: np.ndarray):
+    """Return which moves of each tie are the rollout's best, and each move's regret.
+
+    Regret is in moves, capped at 50 (a rollout that misses a cell scores 1000 moves worse);
+    moves not in the tie get the cap.
+    """
+    best = np.nanmax(scores, axis=1, keepdims=True)
+    played = np.nan_to_num(scores, nan=-1e9)
+    return np.abs(played - best) < 1e-6, np.minimum(best - played, 0.05) / MOVE_COST
+
+
 def score_ties(network, planes, features, scores, first, tag: str) -> None:
     with torch.no_grad():
         q = np.concatenate([network(torch.from_numpy(planes[i:i + 1024]).float(),
                                     torch.from_numpy(features[i:i + 1024])).numpy()
                             for i in range(0, len(scores), 1024)])
     q = np.where(np.isnan(scores), -np.inf, q)
-    best = np.nanmax(scores, axis=1)
-    is_best = np.abs(np.nan_to_num(scores, nan=-1e9) - best[:, None]) < 1e-6
+    is_best, regret = tie_outcomes(scores)
     rows, pick = np.arange(len(scores)), q.argmax(axis=1)
     disputed = ~is_best[rows, first]
-    # Regret in moves, capped at 50 (a rollout that misses a cell scores 1000 moves worse).
-    regret = np.minimum(best[:, None] - scores, 0.05) / MOVE_COST
     print(f'{tag}: {len(scores)} ties, a best move {is_best[rows, pick].mean():.4f} (the first '
           f'in order: {is_best[rows, first].mean():.4f}); of {disputed.sum()} disputed '
           f'{is_best[rows, pick][disputed].mean():.4f}; leaves the first in '
@@ -283,13 +291,17 @@ def transformed(view: np.ndarray, turns: int, mirror: bool) -> np.ndarray:
 
 
 def ray_lengths(known: np.ndarray, robot, moves) -> dict:
-    """Cells not yet known blocked from the robot along each move: the simple rules' feature."""
+    """Return, for each move, the not-yet-visited cells (free or unknown) straight ahead.
+
+    The ray stops at a visited cell, an obstacle or the map's edge: the simple rules' feature.
+    """
     rays = {}
     for move in moves:
         (row, col), length = robot, 0
         while True:
             row, col = row + ACTION_STEPS[move][0], col + ACTION_STEPS[move][1]
-            if known[row, col] not in (UNKNOWN, FREE):  # OUTSIDE pads every map's far edges
+            inside = 0 <= row < known.shape[0] and 0 <= col < known.shape[1]
+            if not inside or known[row, col] not in (UNKNOWN, FREE):
                 break
             length += 1
         rays[move] = length
@@ -308,9 +320,7 @@ def probe_view(args) -> None:
     chosen = tied.sum(1) >= 2  # the few ties of one move left are not choices
     known, robot, scores, first, tied, features, game = (
         a[chosen] for a in (known, robot, scores, first, tied, features, game))
-    best = np.nanmax(scores, axis=1)
-    is_best = tied & (np.abs(np.nan_to_num(scores, nan=-1e9) - best[:, None]) < 1e-6)
-    regret = np.minimum(best[:, None] - np.nan_to_num(scores, nan=-1e9), 0.05) / MOVE_COST
+    is_best, regret = tie_outcomes(scores)
     test = game >= args.held_out_from
     rows = np.where(test)[0]
     disputed = ~is_best[rows, first[rows]]
@@ -387,8 +397,7 @@ def trips(covered_after_move: List[int]) -> List[int]:
 
 
 def escape_game(job) -> List[int]:
-    name, spec, index = job
-    episode = list(parse_map_spec(spec))[index]
+    name, episode = job
     policy = make_bench_policy(name, 0, {'offline_seconds': 5.0})  # 5 s a map, as the bench's
     return trips(play_episode(for_episode(policy, episode), episode).coverage_after_move)
 
@@ -398,9 +407,9 @@ def escapes(args) -> None:
     cells = sum(int(reachable_cells(np.asarray(e.obstacles, bool), e.start).sum()) - 1
                 for e in episodes)
     for name in args.policies.split(','):
-        jobs = [(name, args.maps, index) for index in range(len(episodes))]
         with ProcessPoolExecutor(args.jobs) as pool:
-            lengths = np.array([n for part in pool.map(escape_game, jobs) for n in part])
+            lengths = np.array([n for part in pool.map(escape_game, [(name, e) for e in episodes])
+                                for n in part])
         print(f'{args.maps} {name}: {lengths.sum() / cells:.4f} walk-back moves a reachable '
               f'cell in {len(lengths)} walks back (median {np.median(lengths):.0f} moves); walks '
               f'of 10 or more moves hold {lengths[lengths >= 10].sum() / lengths.sum():.3f} of '
