@@ -5,7 +5,8 @@
 For every policy of NEW: its summary, its moves over offline's on the games of OLD that both
 covered fully, and a game-by-game sign test against `--against` from OLD. Games are matched by
 map id and start, so OLD must hold the same maps (the same specs and seeds). Prints a Markdown
-table. Used when a new model is measured without replaying offline and the classical planners.
+table; where OLD has no offline rows, the ratio column is nan. Used when a new model is
+measured without replaying offline and the classical planners.
 """
 
 import argparse
@@ -31,20 +32,22 @@ def main() -> int:
     parser.add_argument('--against', default='warnsdorff-bt')
     args = parser.parse_args()
     new = json.loads(args.new.read_text())
-    offline = results(args.old, 'offline')
+    old = json.loads(args.old.read_text())['episodes']
+    offline = results(args.old, 'offline') if 'offline' in old else {}
     against = results(args.old, args.against)
     print('| policy | family | games | coverage % | fully covered % | moves / (reachable − 1) '
           f'at full | moves ÷ offline | against {args.against}: better / worse / level (p) |')
     print('|---|---|---|---|---|---|---|---|')
     for name in new['episodes']:
         mine = results(args.new, name)
-        keys = [k for k in mine if k in offline]
+        keys = [k for k in mine if k in against and (not offline or k in offline)]
         if not keys:
             continue
         family = keys[0][0].rsplit('-', 2)[0]
         ours = [mine[k] for k in keys]
         s = summarise(ours)
-        ratio = ratio_to(ours, [offline[k] for k in keys])
+        ratio = (ratio_to(ours, [offline[k] for k in keys]) if offline
+                 else {'ratio': float('nan')})  # OLD without offline: the column is nan
         test = sign_test(ours, [against[k] for k in keys])
         print(f'| {name} | {family} | {len(keys)} | {100 * s["coverage_mean"]:.1f} | '
               f'{100 * s["full_coverage_fraction"]:.1f} | {s["moves_per_cell_at_full"]:.4f} | '

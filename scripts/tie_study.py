@@ -74,7 +74,7 @@ def dagger_round(args) -> None:
     episodes = round_episodes(ScaleConfig(games=args.games, families=args.families), args.round)
     start = time.time()
     labels = label_round(Path(args.driver), episodes, 0.05, args.jobs, 1 + args.round,
-                         teacher='warnsdorff-ties')
+                         teacher=args.teacher)
     save_labels(Path(args.out), labels)
     print(f'{len(labels[2])} labels from {len(episodes)} games in {time.time() - start:.0f} s')
 
@@ -97,7 +97,7 @@ def fine_tune_and_score(args) -> None:
                            for e in episodes])['coverage_mean']
         line = [f'{spec}: dqn+safety {summarise(mine)["moves_per_cell_at_full"]:.4f}, '
                 f'alone {100 * alone:.1f} %']
-        for reference in ('warnsdorff-bt', 'warnsdorff-ties'):
+        for reference in args.references.split(','):
             theirs = [play_episode(make_policy(reference), e) for e in episodes]
             versus = sign_test(mine, theirs)
             line.append(f'{reference} {summarise(theirs)["moves_per_cell_at_full"]:.4f} '
@@ -493,6 +493,7 @@ def main() -> None:
     c.add_argument('round', type=int)
     c.add_argument('out')
     c.add_argument('--driver', default=str(V3))
+    c.add_argument('--teacher', default='warnsdorff-ties', help='a registered planner')
     c.set_defaults(run=dagger_round)
     c = commands.add_parser('fine-tune')
     c.add_argument('labels')
@@ -501,6 +502,7 @@ def main() -> None:
     c.add_argument('--lr', type=float, default=3e-4)
     c.add_argument('--epochs', type=int, default=4)
     c.add_argument('--out-dir', default='runs/tie-study')
+    c.add_argument('--references', default='warnsdorff-bt,warnsdorff-ties')
     c.set_defaults(run=fine_tune_and_score)
     c = commands.add_parser('record')
     c.add_argument('families')

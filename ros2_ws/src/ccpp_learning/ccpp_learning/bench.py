@@ -24,7 +24,7 @@ from ccpp_learning.game_web.session import map_rows, RESULTS_VERSION
 from ccpp_planner.game.coverage_game import RewardConfig
 from ccpp_planner.game.maps import Episode, load_scenarios, parse_map_spec
 from ccpp_planner.policies.play import EpisodeResult, play_episode
-from ccpp_planner.policies.registry import CLASSICAL_POLICIES, make_policy
+from ccpp_planner.policies.registry import CLASSICAL_POLICIES, LEARNED_POLICIES, make_policy
 
 # The near-optimal walk on the true map (ccpp_learning.offline): every planner is measured
 # against it.
@@ -37,7 +37,8 @@ def make_bench_policy(name: str, seed: int, options: Dict):
         from ccpp_learning.offline import OfflineTour
         return OfflineTour(seed=seed, seconds=float(options.get('offline_seconds', 5.0)))
     return make_policy(name, seed=seed, **{k: v for k, v in options.items()
-                                           if k == 'model' and name.startswith('dqn')})
+                                           if (k == 'model' and name.startswith('dqn'))
+                                           or (k == 'rule' and name == 'warnsdorff-learned')})
 
 
 def for_episode(policy, episode: Episode):
@@ -141,7 +142,7 @@ def compare_to_best_classical(names: Sequence[str], summary: Dict[str, Dict[str,
         return (-summary[name]['coverage_mean'], math.inf if math.isnan(moves) else moves)
     best = min(classical, key=rank)
     return [dict(policy=name, against=best, **sign_test(results[name], results[best]))
-            for name in names if name.startswith('dqn')]
+            for name in names if name in LEARNED_POLICIES]
 
 
 def comparison_line(comparison: Dict) -> str:
@@ -174,6 +175,8 @@ def parse_arguments(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser.add_argument('--curve-maps', type=int, default=100,
                         help='episodes played at each curve budget (default 100)')
     parser.add_argument('--model', type=Path, help='TorchScript model for the dqn policies')
+    parser.add_argument('--tie-rule', type=Path,
+                        help="warnsdorff-learned's tie rule (ccpp-train-ties' rule.json)")
     parser.add_argument('--offline-seconds', type=float, default=5.0,
                         help="LKH-3's time limit per map for the offline reference (default 5)")
     parser.add_argument('--jobs', type=int, default=1,
@@ -256,6 +259,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         options: Dict = {'offline_seconds': args.offline_seconds}
         if args.model:
             options['model'] = args.model
+        if args.tie_rule:
+            options['rule'] = args.tie_rule
         policies = {name: make_bench_policy(name, args.seed, options) for name in names}
     except (KeyError, ValueError, OSError) as error:
         print(f'ccpp-bench: {error}', file=sys.stderr)

@@ -28,6 +28,9 @@ class PlannerParameters:
                                 "area size 'small.pt@22,large.pt' (the longer side in cells); "
                                 'empty: the shipped set, ccpp_dqn.pt up to 22 cells a side and '
                                 'ccpp_v3_scale.pt above', read_only=True)
+    tie_rule_path: str = parameter('', "warnsdorff-learned's tie rule (JSON, from "
+                                   'ccpp-train-ties); empty: the shipped '
+                                   'warnsdorff_tie_rule.json', read_only=True)
     cell_size: float = parameter(0.5, 'coverage cell edge (m), about the robot size', 0.05, 5.0,
                                  read_only=True)
     map_rows: int = parameter(40, 'coverage map rows (along odom y)', 1, 4000, read_only=True)

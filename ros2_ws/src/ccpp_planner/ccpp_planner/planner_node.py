@@ -103,6 +103,8 @@ class PlannerNode(ManagedNode):
         options = {}
         if takes_model(p.policy) and p.model_path:
             options['model'] = Path(p.model_path)
+        if p.policy == 'warnsdorff-learned' and p.tie_rule_path:
+            options['rule'] = Path(p.tie_rule_path)
         # A missing, corrupt or incompatible model stops the node here, naming the file.
         policy = make_policy(p.policy, **options)
         own = getattr(policy, 'own', policy)
@@ -112,7 +114,7 @@ class PlannerNode(ManagedNode):
         return policy
 
     CONFIGURATION_ERRORS = (PolicyFileError, PolicyChoiceError, KeepoutZonesError, ValueError,
-                            OSError)
+                            OSError)  # TieRuleError is a ValueError
 
     def __init__(self, **kwargs) -> None:
         super().__init__('planner_node', **kwargs)

@@ -19,6 +19,7 @@ from rclpy.time import Time
 from ccpp_planner.dqn.policy_file import PolicyFileError
 from ccpp_planner.game.grid import OBSTACLE
 from ccpp_planner.planner_node import PlannerNode, PolicyChoiceError
+from ccpp_planner.policies.tie_rule import TieRuleError
 from ccpp_planner.runtime.coverage_run import RunState
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -73,7 +74,8 @@ def no_target_is_a_known_obstacle(node):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('policy', ['dqn+safety', 'dqn-rollout', 'warnsdorff-bt'])
+@pytest.mark.parametrize('policy', ['dqn+safety', 'dqn-rollout', 'warnsdorff-bt',
+                                    'warnsdorff-learned'])
 def test_every_kind_of_planner_covers_a_small_grid_world_without_entering_an_obstacle(ros, policy):
     obstacles = np.zeros((6, 6), dtype=bool)
     obstacles[2, 2:4] = True
@@ -188,6 +190,11 @@ def test_an_unknown_policy_stops_the_node_naming_the_planners_it_runs(ros):
         planner(ros, policy='offline')  # the benchmark's reference needs the true map
     assert 'warnsdorff-bt' in str(error.value) and 'dqn+safety' in str(error.value)
     assert 'dqn-thesis' not in str(error.value)
+
+
+def test_a_missing_tie_rule_stops_the_node_naming_the_file(ros, tmp_path):
+    with pytest.raises(TieRuleError, match='no_rule.json'):
+        planner(ros, policy='warnsdorff-learned', tie_rule_path=str(tmp_path / 'no_rule.json'))
 
 
 @pytest.mark.slow

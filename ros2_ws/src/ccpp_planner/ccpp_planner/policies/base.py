@@ -1,6 +1,7 @@
 """The policy interface: every planner, classical or learned, answers `act` for one game."""
 
 import copy
+from pathlib import Path
 from typing import Sequence
 
 import numpy as np
@@ -42,3 +43,15 @@ class Policy:
         return np.array([policy.act(known[i], (int(robots[i, 0]), int(robots[i, 1])),
                                     int(budget_left[i])) for i, policy in enumerate(policies)],
                         dtype=np.int64)
+
+
+def shipped_file(name: str) -> Path:
+    """Return the path of `name` in the package's models: the installed share, else the source."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        installed = Path(get_package_share_directory('ccpp_planner')) / 'models' / name
+        if installed.is_file():
+            return installed
+    except (ImportError, LookupError, ValueError):
+        pass
+    return Path(__file__).resolve().parents[2] / 'models' / name

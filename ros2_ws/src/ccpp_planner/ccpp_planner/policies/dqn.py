@@ -30,7 +30,7 @@ from ccpp_planner.dqn.policy_file import load_policy
 from ccpp_planner.game.grid import Cell, VISITED
 from ccpp_planner.game.search import (action_towards, blocked_moves, path_to_nearest_unvisited,
                                       route_still_valid)
-from ccpp_planner.policies.base import Policy
+from ccpp_planner.policies.base import Policy, shipped_file
 
 MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt'}
 MODEL_SET = {'ccpp': 'ccpp_dqn.pt@22,ccpp_v3_scale.pt', 'thesis': 'thesis_dqn.pt'}
@@ -38,15 +38,7 @@ MODEL_SET = {'ccpp': 'ccpp_dqn.pt@22,ccpp_v3_scale.pt', 'thesis': 'thesis_dqn.pt
 
 def default_model(preset: str = 'ccpp') -> Path:
     """Return the shipped model of `preset`: the installed share directory, else the source."""
-    name = MODEL_FILES[preset]
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        installed = Path(get_package_share_directory('ccpp_planner')) / 'models' / name
-        if installed.is_file():
-            return installed
-    except (ImportError, LookupError, ValueError):
-        pass
-    return Path(__file__).resolve().parents[2] / 'models' / name
+    return shipped_file(MODEL_FILES[preset])
 
 
 def model_set(spec: str) -> List[Tuple[Optional[int], Path]]:

@@ -12,6 +12,7 @@ from ccpp_planner.policies.base import Policy
 _CLASSICAL = 'ccpp_planner.policies.classical'
 _ROLLOUT = 'ccpp_planner.policies.rollout'
 _DQN = 'ccpp_planner.policies.dqn'
+_TIE_RULE = 'ccpp_planner.policies.tie_rule'
 
 # name -> (module, factory taking seed=... and the policy's options)
 POLICIES: Dict[str, Tuple[str, str]] = {
@@ -24,6 +25,7 @@ POLICIES: Dict[str, Tuple[str, str]] = {
     'warnsdorff-bt': (_CLASSICAL, 'backtracking_warnsdorff'),
     'warnsdorff-rollout': (_ROLLOUT, 'warnsdorff_rollout'),
     'warnsdorff-ties': (_ROLLOUT, 'warnsdorff_ties'),
+    'warnsdorff-learned': (_TIE_RULE, 'warnsdorff_learned'),
     'dqn': (_DQN, 'dqn'),
     'dqn-thesis': (_DQN, 'dqn_thesis'),
     'dqn+safety': (_DQN, 'dqn_safety'),
@@ -33,12 +35,14 @@ POLICIES: Dict[str, Tuple[str, str]] = {
 CLASSICAL_POLICIES: Tuple[str, ...] = ('random', 'spiral', 'boustrophedon', 'spiral-bt',
                                        'boustrophedon-bt', 'greedy', 'warnsdorff-bt',
                                        'warnsdorff-rollout', 'warnsdorff-ties')
-LEARNED_POLICIES: Tuple[str, ...] = ('dqn', 'dqn-thesis', 'dqn+safety', 'dqn-rollout')
+NETWORK_POLICIES: Tuple[str, ...] = ('dqn', 'dqn-thesis', 'dqn+safety', 'dqn-rollout')
+# The planners with learned parameters: the networks, and warnsdorff-learned's tie rule.
+LEARNED_POLICIES: Tuple[str, ...] = NETWORK_POLICIES + ('warnsdorff-learned',)
 
 
 def takes_model(name: str) -> bool:
     """Return whether policy `name` accepts a `model=` option (the network's file)."""
-    return name in LEARNED_POLICIES
+    return name in NETWORK_POLICIES
 
 
 def make_policy(name: str, seed: int = 0, **options) -> Policy:

@@ -1,0 +1,181 @@
+"""ccpp-train-ties: learn warnsdorff-learned's tie rule by the cross-entropy method on whole games.
+
+    ccpp-train-ties --run-name ties --generations 30 --population 24 --games 8 --jobs 2
+
+The rule (ccpp_planner.policies.tie_rule) scores each tied move by a weighted sum of features of
+the known map. Its weights are found by the cross-entropy method (Rubinstein 1999; Szita and
+Lőrincz 2006 learned Tetris this way): each generation draws `population` weight vectors around
+the current mean, plays each on the same fresh games of every family, and moves the mean to the
+quarter with the fewest moves. A candidate's fitness is the mean over games of its moves divided
+by warnsdorff-bt's moves on the same game, so every game counts alike whatever its size, and an
+incomplete game counts as three times warnsdorff-bt's moves.
+
+Why not imitation: the rollout choices of warnsdorff-ties could not be learned from the map
+(docs/benchmark.md section 1b); here the rule is scored on what it leads to, not on whom it
+agrees with. Why not gradient RL: the decisions that matter are one or two in a hundred moves,
+and a handful of weights scored on whole games needs no credit assignment.
+
+The search starts from warnsdorff-bt itself (the turn order, every other weight zero), and the
+first candidate of every generation is the current mean, so a generation's table shows the
+mean's fitness on fresh games. Each generation's mean is also scored on fixed validation games
+(seed 500 of every family); the run exports the generation with the best validation fitness
+as rule.json. The maps are drawn from seeds that neither the benchmark (7, 11) nor the studies'
+held-out seed (21) use. A run resumes after its last finished generation.
+"""
+
+import argparse
+import csv
+from dataclasses import asdict, dataclass
+import json
+from pathlib import Path
+import shutil
+import sys
+import time
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+from tqdm import tqdm
+
+from ccpp_learning.fanout import FanOut
+from ccpp_planner.game.maps import parse_map_spec
+from ccpp_planner.policies.play import play_episode
+from ccpp_planner.policies.registry import make_policy
+from ccpp_planner.policies.tie_rule import (RuleTiesPlanner, save_rule, TIE_FEATURES,
+                                            warnsdorff_order)
+
+INCOMPLETE = 3.0  # the fitness of a game left incomplete, in warnsdorff-bt's moves on it
+
+
+@dataclass
+class TieRuleConfig:
+    """One run of ccpp-train-ties."""
+
+    run_name: str = 'ties'
+    generations: int = 30
+    population: int = 24
+    'Weight vectors scored each generation (the first is the current mean).'
+    games: int = 8
+    'Fresh games of each family each generation.'
+    families: str = 'garden:32,rooms:40,field:48'
+    'KIND:SIZE list of the map families played.'
+    validation_games: int = 8
+    'Fixed games of each family (seed 500) on which each generation is chosen.'
+    elite: float = 0.25
+    'Share of the population the mean moves to.'
+    spread: float = 1.0
+    'Starting standard deviation of every weight but the fixed ones.'
+    fixed: str = ''
+    ('Comma-separated features kept at their starting weight (for instance '
+     'map_down,map_left,map_right).')
+    seed: int = 5
+    jobs: int = 1
+    ray: str = ''
+
+
+def family_specs(config: TieRuleConfig, seed: int, games: int) -> List[str]:
+    """Return one single-map spec per game: `games` of each family, drawn from `seed`."""
+    specs = []
+    for number, family in enumerate(config.families.split(',')):
+        kind, side = family.split(':')
+        specs += [f'{kind}:1:{seed * 1000 + 100 * number + game}:{side}' for game in range(games)]
+    return specs
+
+
+def moves_per_cell(weights: Optional[Sequence[float]], spec: str) -> float:
+    """Play `spec`'s one game with rule `weights` (None: warnsdorff-bt); its moves per cell."""
+    policy = (make_policy('warnsdorff-bt') if weights is None
+              else RuleTiesPlanner(np.asarray(weights, dtype=float)))
+    (episode,) = parse_map_spec(spec)
+    result = play_episode(policy, episode)
+    if not result.complete:
+        return float('nan')
+    return result.moves / max(result.reachable - 1, 1)
+
+
+def fitness(fan: FanOut, population: Sequence[np.ndarray], specs: List[str],
+            desc: str) -> Tuple[np.ndarray, float]:
+    """Return each candidate's mean ratio to warnsdorff-bt on `specs`, and warnsdorff-bt's mean."""
+    jobs = [(None, spec) for spec in specs]
+    jobs += [(list(w), spec) for w in population for spec in specs]
+    getters = fan.submit_all(moves_per_cell, jobs)
+    values = np.array([get() for get in tqdm(getters, desc=desc, leave=False)])
+    base, played = values[:len(specs)], values[len(specs):].reshape(len(population), len(specs))
+    ratios = np.where(np.isnan(played), INCOMPLETE, played / base)
+    return ratios.mean(axis=1), float(np.nanmean(base))
+
+
+def train_tie_rule(config: TieRuleConfig, runs: Path = Path('runs')) -> Path:
+    """Run (or resume) the search; return the exported rule file."""
+    run_dir = runs / config.run_name
+    run_dir.mkdir(parents=True, exist_ok=True)
+    state_path, log_path = run_dir / 'state.json', run_dir / 'generations.csv'
+    free = np.array([name not in config.fixed.split(',') for name in TIE_FEATURES])
+    mean, spread, start = warnsdorff_order(), np.where(free, config.spread, 0.0), 0
+    if state_path.exists():
+        state = json.loads(state_path.read_text())
+        mean, spread, start = np.array(state['mean']), np.array(state['spread']), state['next']
+        print(f'resuming at generation {start}')
+    validation = family_specs(config, 500, config.validation_games)
+    fan = FanOut(config.jobs, config.ray or None)
+    try:
+        for generation in tqdm(range(start, config.generations), desc='generations',
+                               initial=start, total=config.generations):
+            began = time.time()
+            rng = np.random.default_rng([config.seed, generation])
+            population = [mean] + [mean + spread * rng.standard_normal(len(mean))
+                                   for _ in range(config.population - 1)]
+            specs = family_specs(config, config.seed * 1000 + generation, config.games)
+            scores, base = fitness(fan, population, specs, f'generation {generation}')
+            elite = np.argsort(scores, kind='stable')[:max(2, int(config.elite * len(population)))]
+            chosen = np.array([population[i] for i in elite])
+            mean = chosen.mean(axis=0)
+            # Smoothed (Szita and Lőrincz's noisy CEM): the spread never collapses at once.
+            spread = (0.7 * spread + 0.3 * chosen.std(axis=0) + 0.02) * free
+            held, _ = fitness(fan, [mean], validation, 'validation')
+            save_rule(run_dir / f'rule-{generation}.json', mean,
+                      {'trained_by': 'ccpp-train-ties', 'generation': generation,
+                       'validation_ratio_to_warnsdorff_bt': round(float(held[0]), 5)})
+            row = {'generation': generation, 'warnsdorff_bt_moves_per_cell': round(base, 4),
+                   'mean_ratio': round(float(scores[0]), 5),
+                   'best_ratio': round(float(scores.min()), 5),
+                   'new_mean_validation_ratio': round(float(held[0]), 5),
+                   'seconds': round(time.time() - began, 1)}
+            first = not log_path.exists()
+            with open(log_path, 'a', newline='') as stream:
+                writer = csv.DictWriter(stream, fieldnames=list(row))
+                if first:
+                    writer.writeheader()
+                writer.writerow(row)
+            state_path.write_text(json.dumps({'mean': mean.tolist(), 'spread': spread.tolist(),
+                                              'next': generation + 1}))
+            tqdm.write(str(row))
+    finally:
+        fan.close()
+    return export_best(run_dir)
+
+
+def export_best(run_dir: Path) -> Path:
+    """Copy the generation with the best validation ratio to rule.json."""
+    with open(run_dir / 'generations.csv') as stream:
+        rows = list(csv.DictReader(stream))
+    best = min(rows, key=lambda row: float(row['new_mean_validation_ratio']))
+    path = run_dir / 'rule.json'
+    shutil.copyfile(run_dir / f'rule-{best["generation"]}.json', path)
+    print(f'best generation {best["generation"]}: {best["new_mean_validation_ratio"]} of '
+          f"warnsdorff-bt's moves on the validation games; exported {path}")
+    return path
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    parser = argparse.ArgumentParser(prog='ccpp-train-ties', description=__doc__.split('\n')[0])
+    for name, value in asdict(TieRuleConfig()).items():
+        parser.add_argument('--' + name.replace('_', '-'), type=type(value), default=value)
+    parser.add_argument('--runs', type=Path, default=Path('runs'))
+    args = vars(parser.parse_args(argv))
+    runs = args.pop('runs')
+    train_tie_rule(TieRuleConfig(**args), runs)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,36 @@
+"""ccpp-train-ties: the cross-entropy search for warnsdorff-learned's tie rule."""
+
+import csv
+import json
+
+import numpy as np
+
+from ccpp_learning.tie_cem import family_specs, main, moves_per_cell, TieRuleConfig
+from ccpp_planner.policies.tie_rule import load_rule, TIE_FEATURES, warnsdorff_order
+
+
+def test_every_generation_plays_fresh_maps_of_every_family_and_validation_is_fixed():
+    config = TieRuleConfig(families='garden:16,rooms:20', games=2)
+    first, second = family_specs(config, 5000, 2), family_specs(config, 5001, 2)
+    assert [spec.split(':')[0] for spec in first] == ['garden'] * 2 + ['rooms'] * 2
+    assert not set(first) & set(second)
+    assert family_specs(config, 500, 2) == family_specs(config, 500, 2)
+    # The starting rule is warnsdorff-bt: the same moves on the same game.
+    assert moves_per_cell(warnsdorff_order(), first[0]) == moves_per_cell(None, first[0])
+
+
+def test_a_run_resumes_after_its_last_generation_and_exports_a_loadable_rule(tmp_path):
+    common = ['--run-name', 'tiny', '--population', '3', '--games', '1', '--validation-games', '1',
+              '--families', 'garden:12', '--fixed', 'map_down,map_left,map_right',
+              '--runs', str(tmp_path)]
+    assert main(common + ['--generations', '1']) == 0
+    assert main(common + ['--generations', '2']) == 0
+    with open(tmp_path / 'tiny' / 'generations.csv') as stream:
+        rows = list(csv.DictReader(stream))
+    assert [int(row['generation']) for row in rows] == [0, 1]
+    assert all(float(row['best_ratio']) <= float(row['mean_ratio']) for row in rows)
+    rule = load_rule(tmp_path / 'tiny' / 'rule.json')
+    fixed = [TIE_FEATURES.index(name) for name in ('map_down', 'map_left', 'map_right')]
+    assert np.all(rule[fixed] == 0)  # the fixed features kept their starting weight
+    about = json.loads((tmp_path / 'tiny' / 'rule.json').read_text())
+    assert about['trained_by'] == 'ccpp-train-ties'
