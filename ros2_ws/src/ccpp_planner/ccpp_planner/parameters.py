@@ -19,14 +19,16 @@ class PlannerParameters:
                                 'resumed run waits paused all the same)', read_only=True)
     policy: str = parameter('dqn+safety', 'planner that picks each move: any registered policy '
                             '(dqn+safety, the learned planner; dqn-rollout, the network with one '
-                            'step of rollout, fewer moves per cell and slower decisions; the '
-                            'classical warnsdorff-ties, the fewest moves on robot-sized areas at '
-                            '10-30 ms a decision, warnsdorff-bt, greedy, boustrophedon-bt, '
+                            'step of rollout, fewer moves per cell and slower decisions; '
+                            'warnsdorff-learned, warnsdorff-bt with a learned tie rule, under '
+                            '0.1 ms a decision; the classical warnsdorff-ties, its ties settled '
+                            'by rollouts at 10-30 ms a decision, warnsdorff-bt, greedy, '
+                            'boustrophedon-bt, '
                             'spiral-bt, ...); the safety layer guards every choice',
                             read_only=True)
     model_path: str = parameter('', 'TorchScript policy of the learned planners, or a set by '
-                                "area size 'small.pt@22,large.pt' (the longer side in cells); "
-                                'empty: the shipped set, ccpp_dqn.pt up to 22 cells a side and '
+                                "area size 'small.pt@19,large.pt' (the longer side in cells); "
+                                'empty: the shipped set, ccpp_dqn.pt up to 19 cells a side and '
                                 'ccpp_v3_scale.pt above', read_only=True)
     tie_rule_path: str = parameter('', "warnsdorff-learned's tie rule (JSON, from "
                                    'ccpp-train-ties); empty: the shipped '

@@ -9,13 +9,13 @@
 ``dqn-rollout``, one step of rollout over dqn+safety, lives with the rollout planners.
 
 The ccpp preset is a set of two networks chosen by the area's longer side (MODEL_SET): the ccpp v2
-network (an 11 x 11 window, trained on 10 x 10 games) up to 22 cells a side, the ccpp v3 multi-
-scale network (trained on 10 x 10 to 64 x 64 areas) above. The crossing was measured with
-dqn+safety and the first v3 (trained on areas up to 32 x 32) on gardens of held-out seed 21 (40
-maps a size, `ccpp-bench --maps garden:40:21:SIDE --model ...`), moves per reachable cell, v2
-against v3: 18 cells 1.046 / 1.066, 20 cells 1.046 / 1.056, 24 cells 1.061 / 1.047, 28 cells 1.076
-/ 1.041. A `model` of the form 'a.pt@22,b.pt' gives any such set; a bare file name is looked up
-among the shipped models.
+network (an 11 x 11 window, trained on 10 x 10 games) up to 19 cells a side, the ccpp v3 multi-
+scale network (trained on 10 x 10 to 64 x 64 areas by DAgger from warnsdorff-learned) above. The
+crossing was measured with dqn+safety on gardens of held-out seed 21 (40 maps a size,
+`ccpp-bench --maps garden:40:21:SIDE --model ...`), moves per reachable cell, v2 against v3:
+16 cells 1.055 / 1.064, 18 cells 1.046 / 1.053, 20 cells 1.046 / 1.035, 24 cells 1.061 / 1.037.
+A `model` of the form 'a.pt@19,b.pt' gives any such set; a bare file name is looked up among
+the shipped models.
 """
 
 import copy
@@ -33,7 +33,7 @@ from ccpp_planner.game.search import (action_towards, blocked_moves, path_to_nea
 from ccpp_planner.policies.base import Policy, shipped_file
 
 MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt'}
-MODEL_SET = {'ccpp': 'ccpp_dqn.pt@22,ccpp_v3_scale.pt', 'thesis': 'thesis_dqn.pt'}
+MODEL_SET = {'ccpp': 'ccpp_dqn.pt@19,ccpp_v3_scale.pt', 'thesis': 'thesis_dqn.pt'}
 
 
 def default_model(preset: str = 'ccpp') -> Path:
@@ -42,7 +42,7 @@ def default_model(preset: str = 'ccpp') -> Path:
 
 
 def model_set(spec: str) -> List[Tuple[Optional[int], Path]]:
-    """Return (largest side or None for any, file) of a 'a.pt@22,b.pt' model set, in order.
+    """Return (largest side or None for any, file) of a 'a.pt@19,b.pt' model set, in order.
 
     A bare file name that is not a file here is looked up among the shipped models.
     """
