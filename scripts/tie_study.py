@@ -25,7 +25,10 @@ maps, never the benchmark's seeds 11 and 7):
         through every unvisited cell of the true map, solved twice with two seeds
 
 FAMILIES is 'garden:32,rooms:40,...' (kind:side). Nothing here is shipped; it is kept so that
-every figure of the study can be rerun.
+every figure of the study can be rerun. The study's figures were measured with the v3 of that
+time, trained by DAgger from warnsdorff-bt (`ccpp-train-scale --run-name scale-v3-big ...`,
+docs/training.md); the shipped v3 is now trained from warnsdorff-learned, so pass the earlier
+one's policy file as --driver, or export it to V3's place, to rerun them.
 """
 
 import argparse
