@@ -17,7 +17,6 @@ appends a line to rounds.csv with a held-out evaluation (garden 32 x 32, seed 50
 resumes after its last finished round and the best round is exported as policy.pt.
 """
 
-import argparse
 import csv
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -32,6 +31,7 @@ from tqdm import tqdm
 
 from ccpp_learning.dagger import agreement, fine_tune, Labels, load_labels, noisy, save_labels
 from ccpp_learning.fanout import FanOut
+from ccpp_learning.run_files import append_row, parse_config
 from ccpp_learning.teachers import RolloutTeacher, TieBreakTeacher
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.observation import MultiScaleObservation
@@ -215,12 +215,7 @@ def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
                'agreement': round(agreement(network, new), 4), 'loss': round(losses[-1], 5),
                'eval_moves_per_cell': round(moves, 4), 'eval_alone_coverage': round(alone, 4),
                'eval_safe_coverage': round(safe, 4), 'seconds': round(time.time() - began, 1)}
-        first = not log_path.exists()
-        with open(log_path, 'a', newline='') as stream:
-            writer = csv.DictWriter(stream, fieldnames=list(row))
-            if first:
-                writer.writeheader()
-            writer.writerow(row)
+        append_row(log_path, row)
         tqdm.write(str(row))
     return export_best(run_dir, spec)
 
@@ -244,14 +239,8 @@ def export_best(run_dir: Path, spec) -> Path:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    parser = argparse.ArgumentParser(prog='ccpp-train-scale', description=__doc__.split('\n')[0])
-    defaults = ScaleConfig()
-    for name, value in asdict(defaults).items():
-        parser.add_argument('--' + name.replace('_', '-'), type=type(value), default=value)
-    parser.add_argument('--runs', type=Path, default=Path('runs'))
-    args = vars(parser.parse_args(argv))
-    runs = args.pop('runs')
-    train_scale(ScaleConfig(**args), runs)
+    config, runs = parse_config(ScaleConfig, 'ccpp-train-scale', __doc__, argv)
+    train_scale(config, runs)
     return 0
 
 

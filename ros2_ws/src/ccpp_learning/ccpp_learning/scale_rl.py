@@ -25,7 +25,6 @@ lowest against warnsdorff-bt's, family by family, is kept (best_network.pt, poli
 progress.csv has every evaluation.
 """
 
-import argparse
 import csv
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -43,6 +42,7 @@ from ccpp_learning.collector import Collector, Observed
 from ccpp_learning.dagger import load_labels, set_margin_loss
 from ccpp_learning.evaluation import summarise
 from ccpp_learning.replay import ReplayMemory
+from ccpp_learning.run_files import parse_config
 from ccpp_learning.train import apply_update
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.observation import EgocentricFeatures, MultiScaleObservation
@@ -291,14 +291,8 @@ def finetune(config: FinetuneConfig, runs: Path = Path('runs')) -> Path:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    parser = argparse.ArgumentParser(prog='ccpp-finetune-scale',
-                                     description=__doc__.split('\n')[0])
-    for name, value in asdict(FinetuneConfig()).items():
-        parser.add_argument('--' + name.replace('_', '-'), type=type(value), default=value)
-    parser.add_argument('--runs', type=Path, default=Path('runs'))
-    args = vars(parser.parse_args(argv))
-    runs = args.pop('runs')
-    print(finetune(FinetuneConfig(**args), runs))
+    config, runs = parse_config(FinetuneConfig, 'ccpp-finetune-scale', __doc__, argv)
+    print(finetune(config, runs))
     return 0
 
 

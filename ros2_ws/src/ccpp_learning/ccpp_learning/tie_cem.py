@@ -23,9 +23,8 @@ as rule.json. The maps are drawn from seeds that neither the benchmark (7, 11) n
 held-out seed (21) use. A run resumes after its last finished generation.
 """
 
-import argparse
 import csv
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 import json
 from pathlib import Path
 import shutil
@@ -37,6 +36,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ccpp_learning.fanout import FanOut
+from ccpp_learning.run_files import append_row, parse_config
 from ccpp_planner.game.maps import parse_map_spec
 from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import make_policy
@@ -140,12 +140,7 @@ def train_tie_rule(config: TieRuleConfig, runs: Path = Path('runs')) -> Path:
                    'best_ratio': round(float(scores.min()), 5),
                    'new_mean_validation_ratio': round(float(held[0]), 5),
                    'seconds': round(time.time() - began, 1)}
-            first = not log_path.exists()
-            with open(log_path, 'a', newline='') as stream:
-                writer = csv.DictWriter(stream, fieldnames=list(row))
-                if first:
-                    writer.writeheader()
-                writer.writerow(row)
+            append_row(log_path, row)
             state_path.write_text(json.dumps({'mean': mean.tolist(), 'spread': spread.tolist(),
                                               'next': generation + 1}))
             tqdm.write(str(row))
@@ -167,13 +162,8 @@ def export_best(run_dir: Path) -> Path:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    parser = argparse.ArgumentParser(prog='ccpp-train-ties', description=__doc__.split('\n')[0])
-    for name, value in asdict(TieRuleConfig()).items():
-        parser.add_argument('--' + name.replace('_', '-'), type=type(value), default=value)
-    parser.add_argument('--runs', type=Path, default=Path('runs'))
-    args = vars(parser.parse_args(argv))
-    runs = args.pop('runs')
-    train_tie_rule(TieRuleConfig(**args), runs)
+    config, runs = parse_config(TieRuleConfig, 'ccpp-train-ties', __doc__, argv)
+    train_tie_rule(config, runs)
     return 0
 
 

@@ -91,14 +91,14 @@ def test_the_shipped_set_plays_the_window_network_on_small_areas_and_the_multi_s
     from ccpp_planner.dqn.observation import MultiScaleObservation
     from ccpp_planner.policies.dqn import default_model, model_set
     planner = make_policy('dqn+safety')
-    for side, multi_scale in ((10, False), (22, False), (23, True), (64, True)):
+    for side, multi_scale in ((10, False), (19, False), (20, True), (64, True)):
         planner.reset(np.zeros((side, 12), dtype=np.uint8), (0, 0), 100)
         assert isinstance(planner.observation, MultiScaleObservation) == multi_scale, side
     shipped = default_model().parent
-    assert model_set('ccpp_dqn.pt@22,ccpp_v3_scale.pt') == [
-        (22, shipped / 'ccpp_dqn.pt'), (None, shipped / 'ccpp_v3_scale.pt')]
+    assert model_set('ccpp_dqn.pt@19,ccpp_v3_scale.pt') == [
+        (19, shipped / 'ccpp_dqn.pt'), (None, shipped / 'ccpp_v3_scale.pt')]
     with pytest.raises(ValueError, match='the last model must take any size'):
-        model_set('ccpp_dqn.pt@22')
+        model_set('ccpp_dqn.pt@19')
 
 
 @pytest.mark.parametrize('name', ['ccpp_dqn.pt', 'ccpp_v3_scale.pt'])
