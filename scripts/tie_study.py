@@ -46,6 +46,7 @@ from ccpp_learning.dagger import fine_tune, load_labels, save_labels, set_margin
 from ccpp_learning.evaluation import sign_test, summarise
 from ccpp_learning.offline import grid_distances, route, solve_open_path
 from ccpp_learning.scale_dagger import label_round, round_episodes, ScaleConfig
+from ccpp_learning.tie_cem import family_specs
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.observation import MultiScaleObservation
 from ccpp_planner.dqn.policy_file import export_policy, policy_weights
@@ -151,11 +152,7 @@ def padded_known(known: np.ndarray) -> np.ndarray:
 
 
 def record(args) -> None:
-    specs = []
-    for number, family in enumerate(args.families.split(',')):
-        kind, side = family.split(':')
-        specs += [f'{kind}:1:{args.seed * 1000 + 100 * number + game}:{side}'
-                  for game in range(args.games)]
+    specs = family_specs(args.families, args.seed, args.games)
     start = time.time()
     with ProcessPoolExecutor(args.jobs) as pool:
         ties = [tie for part in pool.map(record_game, specs) for tie in part]

@@ -24,7 +24,8 @@ from ccpp_learning.game_web.session import map_rows, RESULTS_VERSION
 from ccpp_planner.game.coverage_game import RewardConfig
 from ccpp_planner.game.maps import Episode, load_scenarios, parse_map_spec
 from ccpp_planner.policies.play import EpisodeResult, play_episode
-from ccpp_planner.policies.registry import CLASSICAL_POLICIES, LEARNED_POLICIES, make_policy
+from ccpp_planner.policies.registry import (CLASSICAL_POLICIES, LEARNED_POLICIES, make_policy,
+                                            takes_model, takes_rule)
 
 # The near-optimal walk on the true map (ccpp_learning.offline): every planner is measured
 # against it.
@@ -37,8 +38,8 @@ def make_bench_policy(name: str, seed: int, options: Dict):
         from ccpp_learning.offline import OfflineTour
         return OfflineTour(seed=seed, seconds=float(options.get('offline_seconds', 5.0)))
     return make_policy(name, seed=seed, **{k: v for k, v in options.items()
-                                           if (k == 'model' and name.startswith('dqn'))
-                                           or (k == 'rule' and name == 'warnsdorff-learned')})
+                                           if (k == 'model' and takes_model(name))
+                                           or (k == 'rule' and takes_rule(name))})
 
 
 def for_episode(policy, episode: Episode):

@@ -13,7 +13,7 @@ def parse_config(config_type: Type[Config], prog: str, doc: str,
                  argv: Optional[Sequence[str]] = None) -> Tuple[Config, Path]:
     """Return the config that `argv` gives (one --option per field) and the --runs folder."""
     parser = argparse.ArgumentParser(prog=prog, description=doc.split('\n')[0])
-    for name, value in asdict(config_type()).items():  # type: ignore[call-overload]
+    for name, value in asdict(config_type()).items():
         parser.add_argument('--' + name.replace('_', '-'), type=type(value), default=value)
     parser.add_argument('--runs', type=Path, default=Path('runs'))
     args = vars(parser.parse_args(argv))

@@ -40,7 +40,7 @@ from ccpp_learning.run_files import append_row, parse_config
 from ccpp_planner.game.maps import parse_map_spec
 from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import make_policy
-from ccpp_planner.policies.tie_rule import (RuleTiesPlanner, save_rule, TIE_FEATURES,
+from ccpp_planner.policies.tie_rule import (LearnedTiesPlanner, save_rule, TIE_FEATURES,
                                             warnsdorff_order)
 
 INCOMPLETE = 3.0  # the fitness of a game left incomplete, in warnsdorff-bt's moves on it
@@ -72,10 +72,10 @@ class TieRuleConfig:
     ray: str = ''
 
 
-def family_specs(config: TieRuleConfig, seed: int, games: int) -> List[str]:
-    """Return one single-map spec per game: `games` of each family, drawn from `seed`."""
+def family_specs(families: str, seed: int, games: int) -> List[str]:
+    """Return one single-map spec per game: `games` of each KIND:SIZE family, from `seed`."""
     specs = []
-    for number, family in enumerate(config.families.split(',')):
+    for number, family in enumerate(families.split(',')):
         kind, side = family.split(':')
         specs += [f'{kind}:1:{seed * 1000 + 100 * number + game}:{side}' for game in range(games)]
     return specs
@@ -84,7 +84,7 @@ def family_specs(config: TieRuleConfig, seed: int, games: int) -> List[str]:
 def moves_per_cell(weights: Optional[Sequence[float]], spec: str) -> float:
     """Play `spec`'s one game with rule `weights` (None: warnsdorff-bt); its moves per cell."""
     policy = (make_policy('warnsdorff-bt') if weights is None
-              else RuleTiesPlanner(np.asarray(weights, dtype=float)))
+              else LearnedTiesPlanner(weights=weights))
     (episode,) = parse_map_spec(spec)
     result = play_episode(policy, episode)
     if not result.complete:
@@ -115,7 +115,7 @@ def train_tie_rule(config: TieRuleConfig, runs: Path = Path('runs')) -> Path:
         state = json.loads(state_path.read_text())
         mean, spread, start = np.array(state['mean']), np.array(state['spread']), state['next']
         print(f'resuming at generation {start}')
-    validation = family_specs(config, 500, config.validation_games)
+    validation = family_specs(config.families, 500, config.validation_games)
     fan = FanOut(config.jobs, config.ray or None)
     try:
         for generation in tqdm(range(start, config.generations), desc='generations',
@@ -124,7 +124,7 @@ def train_tie_rule(config: TieRuleConfig, runs: Path = Path('runs')) -> Path:
             rng = np.random.default_rng([config.seed, generation])
             population = [mean] + [mean + spread * rng.standard_normal(len(mean))
                                    for _ in range(config.population - 1)]
-            specs = family_specs(config, config.seed * 1000 + generation, config.games)
+            specs = family_specs(config.families, config.seed * 1000 + generation, config.games)
             scores, base = fitness(fan, population, specs, f'generation {generation}')
             elite = np.argsort(scores, kind='stable')[:max(2, int(config.elite * len(population)))]
             chosen = np.array([population[i] for i in elite])

@@ -5,16 +5,16 @@ import json
 
 import numpy as np
 
-from ccpp_learning.tie_cem import family_specs, main, moves_per_cell, TieRuleConfig
+from ccpp_learning.tie_cem import family_specs, main, moves_per_cell
 from ccpp_planner.policies.tie_rule import load_rule, TIE_FEATURES, warnsdorff_order
 
 
 def test_every_generation_plays_fresh_maps_of_every_family_and_validation_is_fixed():
-    config = TieRuleConfig(families='garden:16,rooms:20', games=2)
-    first, second = family_specs(config, 5000, 2), family_specs(config, 5001, 2)
+    families = 'garden:16,rooms:20'
+    first, second = family_specs(families, 5000, 2), family_specs(families, 5001, 2)
     assert [spec.split(':')[0] for spec in first] == ['garden'] * 2 + ['rooms'] * 2
     assert not set(first) & set(second)
-    assert family_specs(config, 500, 2) == family_specs(config, 500, 2)
+    assert family_specs(families, 500, 2) == family_specs(families, 500, 2)
     # The starting rule is warnsdorff-bt: the same moves on the same game.
     assert moves_per_cell(warnsdorff_order(), first[0]) == moves_per_cell(None, first[0])
 

@@ -27,7 +27,7 @@ from ccpp_planner.dqn.policy_file import PolicyFileError
 from ccpp_planner.game.grid import FREE, OBSTACLE, to_occupancy_rows, UNKNOWN, VISITED
 from ccpp_planner.parameters import PlannerParameters
 from ccpp_planner.policies.base import Policy
-from ccpp_planner.policies.registry import make_policy, POLICIES, takes_model
+from ccpp_planner.policies.registry import make_policy, POLICIES, takes_model, takes_rule
 from ccpp_planner.runtime.coverage_map import CoverageMap, Pose2D
 from ccpp_planner.runtime.coverage_run import CoverageRun, RunLimits, RunState, STOP, Velocity
 from ccpp_planner.runtime.grid_cdr import GridView, read_occupancy_grid
@@ -103,7 +103,7 @@ class PlannerNode(ManagedNode):
         options = {}
         if takes_model(p.policy) and p.model_path:
             options['model'] = Path(p.model_path)
-        if p.policy == 'warnsdorff-learned' and p.tie_rule_path:
+        if takes_rule(p.policy) and p.tie_rule_path:
             options['rule'] = Path(p.tie_rule_path)
         # A missing, corrupt or incompatible model stops the node here, naming the file.
         policy = make_policy(p.policy, **options)

@@ -11,7 +11,7 @@ from ccpp_planner.game.maps import garden_episodes, generated_episodes
 from ccpp_planner.policies.base import shipped_file
 from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import LEARNED_POLICIES, make_policy, takes_model
-from ccpp_planner.policies.tie_rule import (load_rule, RuleTiesPlanner, save_rule, SHIPPED_RULE,
+from ccpp_planner.policies.tie_rule import (LearnedTiesPlanner, load_rule, save_rule, SHIPPED_RULE,
                                             TIE_FEATURES, tie_features, TieRuleError,
                                             warnsdorff_order)
 
@@ -23,7 +23,7 @@ def feature(values, name):
 def test_the_turn_order_alone_is_warnsdorff_bt_move_for_move():
     for episode in garden_episodes(2, seed=21, size=20):
         bt = play_episode(make_policy('warnsdorff-bt'), episode)
-        rule = play_episode(RuleTiesPlanner(warnsdorff_order()), episode)
+        rule = play_episode(LearnedTiesPlanner(weights=warnsdorff_order()), episode)
         assert rule.path == bt.path
 
 

@@ -45,6 +45,11 @@ def takes_model(name: str) -> bool:
     return name in NETWORK_POLICIES
 
 
+def takes_rule(name: str) -> bool:
+    """Return whether policy `name` accepts a `rule=` option (a tie rule file)."""
+    return name == 'warnsdorff-learned'
+
+
 def make_policy(name: str, seed: int = 0, **options) -> Policy:
     """Build the policy registered as `name`; raise KeyError listing every known name."""
     if name not in POLICIES:

@@ -25,7 +25,9 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from ccpp_planner.game.grid import ACTION_STEPS, Cell, FREE, OBSTACLE, UNKNOWN, VISITED
+from ccpp_planner.game.grid import (Cell, DOWN, FREE, LEFT, neighbour, OBSTACLE, RIGHT, UNKNOWN,
+                                    UP, VISITED)
+from ccpp_planner.game.search import onward_degree
 from ccpp_planner.policies.base import Policy, shipped_file
 from ccpp_planner.policies.classical import REVERSE, TURN_LEFT, TURN_RIGHT, WarnsdorffPlanner
 
@@ -83,10 +85,6 @@ def warnsdorff_order() -> np.ndarray:
     return np.array([TURN_ORDER.get(name, 0.0) for name in TIE_FEATURES])
 
 
-def _open(known: np.ndarray) -> np.ndarray:
-    return (known == FREE) | (known == UNKNOWN)
-
-
 def tie_features(known: np.ndarray, robot: Cell, move: int, heading: int) -> np.ndarray:
     """Return the TIE_FEATURES of stepping from `robot` by `move` with the robot facing `heading`.
 
@@ -97,74 +95,69 @@ def tie_features(known: np.ndarray, robot: Cell, move: int, heading: int) -> np.
     from scipy import ndimage
 
     rows, cols = known.shape
-    inside = lambda r, c: 0 <= r < rows and 0 <= c < cols  # noqa: E731
-    f = np.zeros(len(TIE_FEATURES))
+    inside = lambda cell: 0 <= cell[0] < rows and 0 <= cell[1] < cols  # noqa: E731
+    value: Dict[str, float] = {}
     turn = (TURN_LEFT[heading], heading, TURN_RIGHT[heading], REVERSE[heading]).index(move)
     if turn:
-        f[turn - 1] = 1.0
-    if move:
-        f[2 + move] = 1.0  # moves 1, 2, 3 are down, left, right; up is the reference
-    d_row, d_col = (int(v) for v in ACTION_STEPS[move])
-    target = (robot[0] + d_row, robot[1] + d_col)
-    row, col, ray = target[0], target[1], 0
-    while inside(row, col) and known[row, col] in (FREE, UNKNOWN):
-        ray, row, col = ray + 1, row + d_row, col + d_col
-    f[6] = ray / 10
+        value[('turn_straight', 'turn_right', 'turn_back')[turn - 1]] = 1.0
+    if move != UP:
+        value[{DOWN: 'map_down', LEFT: 'map_left', RIGHT: 'map_right'}[move]] = 1.0
+    target = neighbour(robot, move)
+    cell, ray, unknown = target, 0, 0
+    while inside(cell) and known[cell] in (FREE, UNKNOWN):
+        ray, cell = ray + 1, neighbour(cell, move)
+    value['ray'] = ray / 10
+    cell = target
+    while inside(cell) and known[cell] != OBSTACLE:
+        unknown, cell = unknown + (known[cell] == UNKNOWN), neighbour(cell, move)
+    value['unknown_ray'] = unknown / 10
     after = known.copy()
     after[target] = VISITED
-    still_open = _open(after)
-    steps = [(int(a), int(b)) for a, b in ACTION_STEPS]
-    onward = [(target[0] + a, target[1] + b) for a, b in steps
-              if inside(target[0] + a, target[1] + b) and still_open[target[0] + a, target[1] + b]]
-    degrees = [sum(1 for a, b in steps if inside(cell[0] + a, cell[1] + b)
-                   and still_open[cell[0] + a, cell[1] + b]) for cell in onward]
-    f[7] = min(degrees) if degrees else 0.0
-    parts, count = ndimage.label(still_open)
+    beside = [neighbour(target, action) for action in range(4)]
+    onward = [cell for cell in beside if inside(cell) and after[cell] in (FREE, UNKNOWN)]
+    value['onward_min'] = min((onward_degree(after, cell, target) for cell in onward), default=0)
+    parts, count = ndimage.label((after == FREE) | (after == UNKNOWN))
     if count:
         sizes = np.bincount(parts.ravel())
         next_to = {parts[cell] for cell in onward}
         behind = [int(sizes[p]) for p in range(1, count + 1) if p not in next_to]
-        f[8] = np.log1p(sum(behind))
-        f[13] = len(behind)
-        f[14] = sum(1 for size in behind if size < SMALL_PART)
-    near = known[max(target[0] - 2, 0):target[0] + 3, max(target[1] - 2, 0):target[1] + 3]
-    f[9] = float((near == UNKNOWN).mean())
-    around = known[max(target[0] - 1, 0):target[0] + 2, max(target[1] - 1, 0):target[1] + 2]
-    f[10] = float((around == VISITED).sum()) / 9
-    f[11] = min(target[0], target[1], rows - 1 - target[0], cols - 1 - target[1]) / 10
-    f[12] = sum(1 for a, b in steps if not inside(target[0] + a, target[1] + b)
-                or known[target[0] + a, target[1] + b] == OBSTACLE)
-    row, col, unknown = target[0], target[1], 0
-    while inside(row, col) and known[row, col] != OBSTACLE:
-        unknown, row, col = unknown + (known[row, col] == UNKNOWN), row + d_row, col + d_col
-    f[15] = unknown / 10
-    side = [inside(target[0] + a, target[1] + b)
-            and known[target[0] + a, target[1] + b] != OBSTACLE for a, b in steps]
-    f[16] = float((side[0] or side[1]) != (side[2] or side[3]))
-    return f
+        value['cut_off'] = float(np.log1p(sum(behind)))
+        value['cut_off_parts'] = len(behind)
+        value['small_parts'] = sum(1 for size in behind if size < SMALL_PART)
+    row, col = target
+    near = known[max(row - 2, 0):row + 3, max(col - 2, 0):col + 3]
+    value['unknown_near'] = float((near == UNKNOWN).mean())
+    around = known[max(row - 1, 0):row + 2, max(col - 1, 0):col + 2]
+    value['visited_near'] = float((around == VISITED).sum()) / 9
+    value['border'] = min(row, col, rows - 1 - row, cols - 1 - col) / 10
+    value['obstacles_next'] = sum(1 for cell in beside
+                                  if not inside(cell) or known[cell] == OBSTACLE)
+    passable = [inside(cell) and known[cell] != OBSTACLE for cell in beside]  # in ACTIONS order
+    along_rows, along_cols = passable[UP] or passable[DOWN], passable[LEFT] or passable[RIGHT]
+    value['passage'] = float(along_rows != along_cols)
+    return np.array([value.get(name, 0.0) for name in TIE_FEATURES])
 
 
 class LearnedTiesPlanner(WarnsdorffPlanner):
-    """warnsdorff-bt whose ties go to the tied move with the highest learned score."""
+    """warnsdorff-bt whose ties go to the tied move with the highest learned score.
 
-    def __init__(self, seed: int = 0, rule: Optional[Path] = None) -> None:
+    The weights come from `weights` (training's candidates) or else from the rule file `rule`
+    (by default the shipped one).
+    """
+
+    def __init__(self, seed: int = 0, rule: Optional[Path] = None,
+                 weights: Optional[Sequence[float]] = None) -> None:
         super().__init__(seed, backtracking=True)
-        self.rule_path = Path(rule) if rule is not None else shipped_file(SHIPPED_RULE)
-        self.weights = load_rule(self.rule_path)
+        if weights is not None:
+            self.rule_path, self.weights = None, np.asarray(weights, dtype=float)
+        else:
+            self.rule_path = Path(rule) if rule is not None else shipped_file(SHIPPED_RULE)
+            self.weights = load_rule(self.rule_path)
 
     def settle_tie(self, tied: List[int], known: np.ndarray, robot: Cell) -> int:
         scores = [float(tie_features(known, robot, move, self.heading) @ self.weights)
                   for move in tied]
         return tied[int(np.argmax(scores))]  # on equal scores the first in warnsdorff-bt's order
-
-
-class RuleTiesPlanner(LearnedTiesPlanner):
-    """LearnedTiesPlanner with weights given in memory (training's candidates)."""
-
-    def __init__(self, weights: Sequence[float], seed: int = 0) -> None:
-        WarnsdorffPlanner.__init__(self, seed, backtracking=True)
-        self.rule_path = Path('')
-        self.weights = np.asarray(weights, dtype=float)
 
 
 def warnsdorff_learned(seed: int = 0, rule: Optional[Path] = None) -> Policy:
