@@ -40,10 +40,13 @@ from ccpp_learning.run_files import append_row, parse_config
 from ccpp_planner.game.maps import parse_map_spec
 from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import make_policy
-from ccpp_planner.policies.tie_rule import (LearnedTiesPlanner, save_rule, TIE_FEATURES,
-                                            warnsdorff_order)
+from ccpp_planner.policies.tie_rule import (LearnedTiesPlanner, load_rule, save_rule, SETTLES,
+                                            TIE_FEATURES, warnsdorff_order)
 
 INCOMPLETE = 3.0  # the fitness of a game left incomplete, in warnsdorff-bt's moves on it
+# The starting weight of the onward degree for a rule of every move: large enough that
+# Warnsdorff's rule still decides most moves, small enough that the other features can outweigh it.
+EVERY_MOVE_ONWARD = -6.0
 
 
 @dataclass
@@ -67,6 +70,10 @@ class TieRuleConfig:
     fixed: str = ''
     ('Comma-separated features kept at their starting weight (for instance '
      'map_down,map_left,map_right).')
+    settles: str = 'ties'
+    "What the rule decides: ties (of Warnsdorff's rule) or every-move."
+    start: str = ''
+    'A rule file to start from instead of warnsdorff-bt (its weights are the first mean).'
     seed: int = 5
     jobs: int = 1
     ray: str = ''
@@ -81,10 +88,10 @@ def family_specs(families: str, seed: int, games: int) -> List[str]:
     return specs
 
 
-def moves_per_cell(weights: Optional[Sequence[float]], spec: str) -> float:
+def moves_per_cell(weights: Optional[Sequence[float]], spec: str, settles: str = 'ties') -> float:
     """Play `spec`'s one game with rule `weights` (None: warnsdorff-bt); its moves per cell."""
     policy = (make_policy('warnsdorff-bt') if weights is None
-              else LearnedTiesPlanner(weights=weights))
+              else LearnedTiesPlanner(weights=weights, settles=settles))
     (episode,) = parse_map_spec(spec)
     result = play_episode(policy, episode)
     if not result.complete:
@@ -93,10 +100,10 @@ def moves_per_cell(weights: Optional[Sequence[float]], spec: str) -> float:
 
 
 def fitness(fan: FanOut, population: Sequence[np.ndarray], specs: List[str],
-            desc: str) -> Tuple[np.ndarray, float]:
+            desc: str, settles: str = 'ties') -> Tuple[np.ndarray, float]:
     """Return each candidate's mean ratio to warnsdorff-bt on `specs`, and warnsdorff-bt's mean."""
-    jobs = [(None, spec) for spec in specs]
-    jobs += [(list(w), spec) for w in population for spec in specs]
+    jobs = [(None, spec, settles) for spec in specs]
+    jobs += [(list(w), spec, settles) for w in population for spec in specs]
     getters = fan.submit_all(moves_per_cell, jobs)
     values = np.array([get() for get in tqdm(getters, desc=desc, leave=False)])
     base, played = values[:len(specs)], values[len(specs):].reshape(len(population), len(specs))
@@ -110,7 +117,13 @@ def train_tie_rule(config: TieRuleConfig, runs: Path = Path('runs')) -> Path:
     run_dir.mkdir(parents=True, exist_ok=True)
     state_path, log_path = run_dir / 'state.json', run_dir / 'generations.csv'
     free = np.array([name not in config.fixed.split(',') for name in TIE_FEATURES])
-    mean, spread, start = warnsdorff_order(), np.where(free, config.spread, 0.0), 0
+    if config.settles not in SETTLES:
+        raise SystemExit(f'--settles {config.settles!r}: one of {SETTLES}')
+    mean = load_rule(Path(config.start)).weights if config.start else warnsdorff_order()
+    onward = TIE_FEATURES.index('onward')
+    if config.settles == 'every-move' and mean[onward] == 0:
+        mean[onward] = EVERY_MOVE_ONWARD
+    spread, start = np.where(free, config.spread, 0.0), 0
     if state_path.exists():
         state = json.loads(state_path.read_text())
         mean, spread, start = np.array(state['mean']), np.array(state['spread']), state['next']
@@ -125,16 +138,18 @@ def train_tie_rule(config: TieRuleConfig, runs: Path = Path('runs')) -> Path:
             population = [mean] + [mean + spread * rng.standard_normal(len(mean))
                                    for _ in range(config.population - 1)]
             specs = family_specs(config.families, config.seed * 1000 + generation, config.games)
-            scores, base = fitness(fan, population, specs, f'generation {generation}')
+            scores, base = fitness(fan, population, specs, f'generation {generation}',
+                                   config.settles)
             elite = np.argsort(scores, kind='stable')[:max(2, int(config.elite * len(population)))]
             chosen = np.array([population[i] for i in elite])
             mean = chosen.mean(axis=0)
             # Smoothed (Szita and Lőrincz's noisy CEM): the spread never collapses at once.
             spread = (0.7 * spread + 0.3 * chosen.std(axis=0) + 0.02) * free
-            held, _ = fitness(fan, [mean], validation, 'validation')
+            held, _ = fitness(fan, [mean], validation, 'validation', config.settles)
             save_rule(run_dir / f'rule-{generation}.json', mean,
                       {'trained_by': 'ccpp-train-ties', 'generation': generation,
-                       'validation_ratio_to_warnsdorff_bt': round(float(held[0]), 5)})
+                       'validation_ratio_to_warnsdorff_bt': round(float(held[0]), 5)},
+                      config.settles)
             row = {'generation': generation, 'warnsdorff_bt_moves_per_cell': round(base, 4),
                    'mean_ratio': round(float(scores[0]), 5),
                    'best_ratio': round(float(scores.min()), 5),

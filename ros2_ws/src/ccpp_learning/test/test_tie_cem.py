@@ -5,8 +5,8 @@ import json
 
 import numpy as np
 
-from ccpp_learning.tie_cem import family_specs, main, moves_per_cell
-from ccpp_planner.policies.tie_rule import load_rule, TIE_FEATURES, warnsdorff_order
+from ccpp_learning.tie_cem import EVERY_MOVE_ONWARD, family_specs, main, moves_per_cell
+from ccpp_planner.policies.tie_rule import load_rule, save_rule, TIE_FEATURES, warnsdorff_order
 
 
 def test_every_generation_plays_fresh_maps_of_every_family_and_validation_is_fixed():
@@ -29,8 +29,22 @@ def test_a_run_resumes_after_its_last_generation_and_exports_a_loadable_rule(tmp
         rows = list(csv.DictReader(stream))
     assert [int(row['generation']) for row in rows] == [0, 1]
     assert all(float(row['best_ratio']) <= float(row['mean_ratio']) for row in rows)
-    rule = load_rule(tmp_path / 'tiny' / 'rule.json')
+    rule = load_rule(tmp_path / 'tiny' / 'rule.json').weights
     fixed = [TIE_FEATURES.index(name) for name in ('map_down', 'map_left', 'map_right')]
     assert np.all(rule[fixed] == 0)  # the fixed features kept their starting weight
     about = json.loads((tmp_path / 'tiny' / 'rule.json').read_text())
     assert about['trained_by'] == 'ccpp-train-ties'
+
+
+def test_a_run_of_every_move_starts_from_a_given_rule_and_exports_a_rule_of_every_move(tmp_path):
+    start = tmp_path / 'start.json'
+    save_rule(start, warnsdorff_order(), {'trained_by': 'test'})
+    assert main(['--run-name', 'moves', '--population', '3', '--games', '1',
+                 '--validation-games', '1', '--families', 'garden:12', '--generations', '1',
+                 '--settles', 'every-move', '--start', str(start), '--spread', '0.01',
+                 '--runs', str(tmp_path)]) == 0
+    rule = load_rule(tmp_path / 'moves' / 'rule.json')
+    assert rule.settles == 'every-move'
+    # The start has no degree weight; a rule of every move starts with Warnsdorff's rule first.
+    assert abs(rule.weights[TIE_FEATURES.index('onward')] - EVERY_MOVE_ONWARD) < 0.2
+    assert np.allclose(rule.weights[:3], warnsdorff_order()[:3], atol=0.2)

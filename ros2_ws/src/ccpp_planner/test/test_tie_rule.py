@@ -27,6 +27,34 @@ def test_the_turn_order_alone_is_warnsdorff_bt_move_for_move():
         assert rule.path == bt.path
 
 
+def test_a_rule_of_every_move_whose_degree_weight_dominates_is_warnsdorff_bt():
+    weights = warnsdorff_order()
+    weights[TIE_FEATURES.index('onward')] = -100.0  # Warnsdorff's rule first, the turn order next
+    for episode in garden_episodes(2, seed=21, size=20):
+        bt = play_episode(make_policy('warnsdorff-bt'), episode)
+        rule = play_episode(LearnedTiesPlanner(weights=weights, settles='every-move'), episode)
+        assert rule.path == bt.path
+
+
+def test_a_rule_of_every_move_may_step_onto_a_neighbour_with_more_onward_cells():
+    # Facing right at (1, 1): right, (1, 2), has 2 onward cells; down, (2, 1), has 1. Warnsdorff
+    # steps down; a rule that weighs the open ray ahead above the degree goes right.
+    known = np.full((4, 5), FREE, dtype=np.uint8)
+    known[0, :] = OBSTACLE
+    known[1, 0] = known[2, 0] = known[3, :2] = OBSTACLE
+    known[1, 1] = VISITED
+    weights = np.zeros(len(TIE_FEATURES))
+    weights[TIE_FEATURES.index('onward')], weights[TIE_FEATURES.index('ray')] = -1.0, 20.0
+    bt = make_policy('warnsdorff-bt')
+    bt.reset(known, (1, 1), 50)
+    bt.heading = RIGHT
+    assert bt.act(known, (1, 1), 50) == DOWN
+    rule = LearnedTiesPlanner(weights=weights, settles='every-move')
+    rule.reset(known, (1, 1), 50)
+    rule.heading = RIGHT
+    assert rule.act(known, (1, 1), 50) == RIGHT
+
+
 def test_the_shipped_rule_covers_every_reachable_cell_of_each_family_without_a_bump():
     assert 'warnsdorff-learned' in LEARNED_POLICIES and not takes_model('warnsdorff-learned')
     for kind, size in (('garden', 24), ('rooms', 24), ('field', 24)):
@@ -76,11 +104,15 @@ def test_a_move_up_or_down_is_named_by_its_turn_and_its_map_direction():
 def test_a_rule_file_round_trips_and_a_bad_one_is_refused_with_its_name(tmp_path):
     path = tmp_path / 'rule.json'
     save_rule(path, warnsdorff_order(), {'trained_by': 'test'})
-    assert np.allclose(load_rule(path), warnsdorff_order())
-    assert np.isfinite(load_rule(shipped_file(SHIPPED_RULE))).all()
+    assert np.allclose(load_rule(path).weights, warnsdorff_order())
+    assert load_rule(path).settles == 'ties'
+    save_rule(path, warnsdorff_order(), settles='every-move')
+    assert load_rule(path).settles == 'every-move'
+    assert np.isfinite(load_rule(shipped_file(SHIPPED_RULE)).weights).all()
     cases = {'unknown.json': {'weights': {'wheel_slip': 1.0}},
              'nan.json': {'weights': {'ray': float('nan')}},
-             'empty.json': {}}
+             'empty.json': {},
+             'settles.json': {'weights': {'ray': 1.0}, 'settles': 'the map'}}
     for name, document in cases.items():
         (tmp_path / name).write_text(json.dumps(document))
         with pytest.raises(TieRuleError, match=name):

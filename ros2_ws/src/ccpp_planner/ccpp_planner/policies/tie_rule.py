@@ -15,13 +15,19 @@ first in warnsdorff-bt's order on equal sums. The weights are learned by the cro
 method on whole games (ccpp_learning.tie_cem, `ccpp-train-ties`): no lookahead at run time, a
 tie costs one connected-component labelling of the known map per tied move.
 
+A rule may also settle every move (`"settles": "every-move"` in its file): then every unvisited
+neighbour is scored, and the move's own onward cells (Warnsdorff's degree, feature `onward`) is
+one weighted feature among the others instead of the rule that comes first. Such rules, learned
+the same way, saved moves on generated rooms and cost moves on gardens and on the basement
+(docs/benchmark.md section 1b); the shipped rule settles ties only.
+
 The weights live in a small JSON file (`models/warnsdorff_tie_rule.json`, feature name to
 weight); all-zero weights but for the turn order give warnsdorff-bt's own moves exactly.
 """
 
 import json
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, NamedTuple, Optional, Sequence
 
 import numpy as np
 
@@ -29,7 +35,8 @@ from ccpp_planner.game.grid import (Cell, DOWN, FREE, LEFT, neighbour, OBSTACLE,
                                     UP, VISITED)
 from ccpp_planner.game.search import onward_degree
 from ccpp_planner.policies.base import Policy, shipped_file
-from ccpp_planner.policies.classical import REVERSE, TURN_LEFT, TURN_RIGHT, WarnsdorffPlanner
+from ccpp_planner.policies.classical import (is_unvisited_free, REVERSE, TURN_LEFT, TURN_RIGHT,
+                                             WarnsdorffPlanner)
 
 TIE_FEATURES = (
     'turn_straight', 'turn_right', 'turn_back',  # the move's turn; left is the reference
@@ -45,38 +52,54 @@ TIE_FEATURES = (
     'small_parts',     # how many of them are small pockets (fewer than SMALL_PART cells)
     'unknown_ray',     # unknown cells straight ahead up to the first obstacle, ÷ 10
     'passage',         # the move's cell is open along one axis only: a one-cell passage
+    'onward',          # the move's cell's onward cells (Warnsdorff's degree; equal among ties)
 )
 # Weights that rank left, straight, right, back: warnsdorff-bt's own order.
 TURN_ORDER = {'turn_straight': -1.0, 'turn_right': -2.0, 'turn_back': -3.0}
 
 SHIPPED_RULE = 'warnsdorff_tie_rule.json'  # in the package's models
 SMALL_PART = 20  # a cut-off part of fewer cells than this is a small pocket left behind
+SETTLES = ('ties', 'every-move')
+"What a rule decides: the ties of Warnsdorff's rule, or every move onto an unvisited cell."
 
 
 class TieRuleError(ValueError):
     """A tie rule file that cannot be used, with the reason."""
 
 
-def load_rule(path: Path) -> np.ndarray:
-    """Return the weights of the rule file `path`, in the order of TIE_FEATURES."""
+class TieRule(NamedTuple):
+    """A rule file's contents."""
+
+    weights: np.ndarray
+    'One weight per feature, in the order of TIE_FEATURES.'
+    settles: str = 'ties'
+    'One of SETTLES.'
+
+
+def load_rule(path: Path) -> TieRule:
+    """Return the rule in the file `path`."""
     try:
         document = json.loads(Path(path).read_text())
         weights: Dict[str, float] = document['weights']
-    except (OSError, ValueError, KeyError, TypeError) as error:
+        settles = document.get('settles', 'ties')
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as error:
         raise TieRuleError(f'tie rule {path}: cannot read its weights ({error})') from error
+    if settles not in SETTLES:
+        raise TieRuleError(f'tie rule {path}: settles {settles!r}; known: {SETTLES}')
     unknown = sorted(set(weights) - set(TIE_FEATURES))
     if unknown:
         raise TieRuleError(f'tie rule {path}: unknown features {unknown}; known: {TIE_FEATURES}')
     vector = np.array([float(weights.get(name, 0.0)) for name in TIE_FEATURES])
     if not np.all(np.isfinite(vector)):
         raise TieRuleError(f'tie rule {path}: weights must be finite numbers')
-    return vector
+    return TieRule(vector, settles)
 
 
-def save_rule(path: Path, weights: Sequence[float], about: Optional[Dict] = None) -> None:
+def save_rule(path: Path, weights: Sequence[float], about: Optional[Dict] = None,
+              settles: str = 'ties') -> None:
     """Write `weights` (in the order of TIE_FEATURES) as a rule file, with `about` beside them."""
     document = {'weights': {name: round(float(w), 4) for name, w in zip(TIE_FEATURES, weights)},
-                **(about or {})}
+                'settles': settles, **(about or {})}
     Path(path).write_text(json.dumps(document, indent=1) + '\n')
 
 
@@ -115,6 +138,7 @@ def tie_features(known: np.ndarray, robot: Cell, move: int, heading: int) -> np.
     after[target] = VISITED
     beside = [neighbour(target, action) for action in range(4)]
     onward = [cell for cell in beside if inside(cell) and after[cell] in (FREE, UNKNOWN)]
+    value['onward'] = onward_degree(known, target, robot)
     value['onward_min'] = min((onward_degree(after, cell, target) for cell in onward), default=0)
     parts, count = ndimage.label((after == FREE) | (after == UNKNOWN))
     if count:
@@ -139,25 +163,41 @@ def tie_features(known: np.ndarray, robot: Cell, move: int, heading: int) -> np.
 
 
 class LearnedTiesPlanner(WarnsdorffPlanner):
-    """warnsdorff-bt whose ties go to the tied move with the highest learned score.
+    """warnsdorff-bt whose ties go to the move with the highest learned score.
 
-    The weights come from `weights` (training's candidates) or else from the rule file `rule`
-    (by default the shipped one).
+    With `settles='every-move'` every local move does, Warnsdorff's degree one feature among the
+    others. The weights come from `weights` (training's candidates, with `settles`) or else from
+    the rule file `rule` (by default the shipped one).
     """
 
     def __init__(self, seed: int = 0, rule: Optional[Path] = None,
-                 weights: Optional[Sequence[float]] = None) -> None:
+                 weights: Optional[Sequence[float]] = None, settles: str = 'ties') -> None:
         super().__init__(seed, backtracking=True)
         if weights is not None:
             self.rule_path, self.weights = None, np.asarray(weights, dtype=float)
+            self.settles = settles
         else:
             self.rule_path = Path(rule) if rule is not None else shipped_file(SHIPPED_RULE)
-            self.weights = load_rule(self.rule_path)
+            self.weights, self.settles = load_rule(self.rule_path)
+
+    def local_move(self, known, robot):
+        if self.settles == 'ties':
+            return super().local_move(known, robot)
+        order = (TURN_LEFT[self.heading], self.heading, TURN_RIGHT[self.heading],
+                 REVERSE[self.heading])
+        moves = [action for action in order if is_unvisited_free(known, neighbour(robot, action))]
+        if len(moves) < 2:
+            return moves[0] if moves else None
+        return self.best_scored(moves, known, robot)
 
     def settle_tie(self, tied: List[int], known: np.ndarray, robot: Cell) -> int:
+        return self.best_scored(tied, known, robot)
+
+    def best_scored(self, moves: List[int], known: np.ndarray, robot: Cell) -> int:
+        """Return the move among `moves` (in warnsdorff-bt's order) with the highest score."""
         scores = [float(tie_features(known, robot, move, self.heading) @ self.weights)
-                  for move in tied]
-        return tied[int(np.argmax(scores))]  # on equal scores the first in warnsdorff-bt's order
+                  for move in moves]
+        return moves[int(np.argmax(scores))]  # on equal scores the first in warnsdorff-bt's order
 
 
 def warnsdorff_learned(seed: int = 0, rule: Optional[Path] = None) -> Policy:
