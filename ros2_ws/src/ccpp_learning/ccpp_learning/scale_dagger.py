@@ -40,7 +40,7 @@ from ccpp_planner.game.coverage_game import CoverageGames
 from ccpp_planner.game.maps import Episode, parse_map_spec
 from ccpp_planner.game.search import blocked_moves
 from ccpp_planner.policies.play import play_episode, play_games
-from ccpp_planner.policies.registry import make_policy
+from ccpp_planner.policies.registry import make_policy, takes_rule
 
 DEFAULT_FAMILIES = 'thesis:10,garden:16,garden:24,garden:32,field:24,field:32,rooms:24,rooms:32'
 
@@ -61,6 +61,8 @@ class ScaleConfig:
      'planner (its own move, from what the robot knows); per size as '
      '"NAME@SIDE,...,NAME": the first whose SIDE is at least the longer side of the map, the '
      'last for the rest (warnsdorff-rollout@10,warnsdorff-bt).')
+    tie_rule: str = ''
+    "warnsdorff-learned's rule file when it teaches (empty: the shipped rule)."
     explore: float = 0.05
     epochs: int = 8
     learning_rate: float = 3e-4
@@ -103,10 +105,12 @@ def teacher_scores(teacher, known: np.ndarray, robot, left: int) -> np.ndarray:
 
 
 def label_share(model: Optional[str], episodes: Sequence[Episode], explore: float,
-                seeds: Sequence[int], teacher_name: str = 'privileged-rollout') -> Labels:
+                seeds: Sequence[int], teacher_name: str = 'privileged-rollout',
+                tie_rule: str = '') -> Labels:
     """Play `episodes` and label every state with the privileged teacher's move scores.
 
-    The driver is dqn+safety of `model`, or warnsdorff-bt when `model` is None.
+    The driver is dqn+safety of `model`, or warnsdorff-bt when `model` is None; `tie_rule` is
+    the rule file of a teacher that takes one (warnsdorff-learned).
     """
     torch.set_num_threads(1)
     observation = MultiScaleObservation()
@@ -120,7 +124,8 @@ def label_share(model: Optional[str], episodes: Sequence[Episode], explore: floa
         name = teacher_for(teacher_name, episode.obstacles.shape)
         teacher = (RolloutTeacher(episode.obstacles) if name == 'privileged-rollout'
                    else TieBreakTeacher(episode.obstacles) if name == 'privileged-ties'
-                   else make_policy(name))
+                   else make_policy(name, **({'rule': Path(tie_rule)}
+                                             if tie_rule and takes_rule(name) else {})))
         rows, cols = episode.obstacles.shape
         game = CoverageGames(1, rows, cols)
         game.reset_game(0, episode.obstacles, episode.start, episode.budget)
@@ -148,12 +153,12 @@ def label_share(model: Optional[str], episodes: Sequence[Episode], explore: floa
 
 def label_round(model: Optional[Path], episodes: List[Episode], explore: float, jobs: int,
                 seed: int, ray: Optional[str] = None,
-                teacher: str = 'privileged-rollout') -> Labels:
+                teacher: str = 'privileged-rollout', tie_rule: str = '') -> Labels:
     """Label `episodes`, split over `jobs` processes; the same set of labels for any split."""
     seeds = [seed * 100_003 + index for index in range(len(episodes))]
     # Interleaved shares: the large maps are spread over the processes.
     shares = [(str(model) if model else None, episodes[j::jobs], explore, seeds[j::jobs],
-               teacher)
+               teacher, tie_rule)
               for j in range(jobs) if episodes[j::jobs]]
     fanout = FanOut(len(shares), ray)
     try:
@@ -200,7 +205,8 @@ def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
             if round_index > 0:
                 model = export_policy(network, spec, Path(folder) / 'student.pt')
             new = label_round(model, episodes, config.explore if model else 0.0, config.jobs,
-                              config.seed + round_index, config.ray or None, config.teacher)
+                              config.seed + round_index, config.ray or None, config.teacher,
+                              config.tie_rule)
         save_labels(run_dir / f'labels-{round_index}.npz', new)
         labels.append(new)
         every = tuple(np.concatenate([part[i] for part in labels]) for i in range(3))

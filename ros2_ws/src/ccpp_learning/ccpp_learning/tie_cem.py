@@ -47,6 +47,7 @@ INCOMPLETE = 3.0  # the fitness of a game left incomplete, in warnsdorff-bt's mo
 # The starting weight of the onward degree for a rule of every move: large enough that
 # Warnsdorff's rule still decides most moves, small enough that the other features can outweigh it.
 EVERY_MOVE_ONWARD = -6.0
+NEW_FEATURE_SPREAD = 1.0  # the starting spread, from scratch, of a feature a start rule lacks
 
 
 @dataclass
@@ -73,7 +74,8 @@ class TieRuleConfig:
     settles: str = 'ties'
     "What the rule decides: ties (of Warnsdorff's rule) or every-move."
     start: str = ''
-    'A rule file to start from instead of warnsdorff-bt (its weights are the first mean).'
+    ('A rule file to start from instead of warnsdorff-bt (its weights are the first mean; a '
+     'feature it does not weigh starts with spread 1).')
     seed: int = 5
     jobs: int = 1
     ray: str = ''
@@ -124,6 +126,8 @@ def train_tie_rule(config: TieRuleConfig, runs: Path = Path('runs')) -> Path:
     if config.settles == 'every-move' and mean[onward] == 0:
         mean[onward] = EVERY_MOVE_ONWARD
     spread, start = np.where(free, config.spread, 0.0), 0
+    if config.start:  # a feature the start rule does not weigh is searched as from scratch
+        spread[free & (mean == 0)] = max(config.spread, NEW_FEATURE_SPREAD)
     if state_path.exists():
         state = json.loads(state_path.read_text())
         mean, spread, start = np.array(state['mean']), np.array(state['spread']), state['next']

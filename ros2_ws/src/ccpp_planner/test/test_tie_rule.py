@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ccpp_planner.game.coverage_game import replay_path
-from ccpp_planner.game.grid import DOWN, FREE, OBSTACLE, RIGHT, UNKNOWN, UP, VISITED
+from ccpp_planner.game.grid import DOWN, FREE, LEFT, OBSTACLE, RIGHT, UNKNOWN, UP, VISITED
 from ccpp_planner.game.maps import garden_episodes, generated_episodes
 from ccpp_planner.policies.base import shipped_file
 from ccpp_planner.policies.play import play_episode
@@ -90,6 +90,19 @@ def test_features_of_a_move_along_a_corridor_that_cuts_off_a_pocket():
     assert feature(values, 'obstacles_next') == 2  # above and below (1, 2)
     back = tie_features(known, (1, 1), 2, RIGHT)  # left, the way back, from facing right
     assert feature(back, 'turn_back') == 1 and feature(back, 'map_left') == 1
+
+
+def test_a_move_out_through_a_door_walks_away_from_more_of_the_unvisited_cells_near_the_robot():
+    # A wall at column 3 with a door at (2, 3); the robot at (2, 4) is in the larger right room.
+    known = np.full((5, 9), FREE, dtype=np.uint8)
+    known[:, 3] = OBSTACLE
+    known[2, 3], known[2, 4] = FREE, VISITED
+    out = feature(tie_features(known, (2, 4), LEFT, RIGHT), 'left_behind')
+    into = feature(tie_features(known, (2, 4), RIGHT, RIGHT), 'left_behind')
+    assert 0 < into < out < 1
+    alone = np.full((3, 3), OBSTACLE, dtype=np.uint8)
+    alone[1, 1], alone[1, 2] = VISITED, FREE
+    assert feature(tie_features(alone, (1, 1), RIGHT, RIGHT), 'left_behind') == 0  # none near
 
 
 def test_a_move_up_or_down_is_named_by_its_turn_and_its_map_direction():

@@ -53,12 +53,14 @@ TIE_FEATURES = (
     'unknown_ray',     # unknown cells straight ahead up to the first obstacle, ÷ 10
     'passage',         # the move's cell is open along one axis only: a one-cell passage
     'onward',          # the move's cell's onward cells (Warnsdorff's degree; equal among ties)
+    'left_behind',     # share of the unvisited cells near the robot that the move steps away from
 )
 # Weights that rank left, straight, right, back: warnsdorff-bt's own order.
 TURN_ORDER = {'turn_straight': -1.0, 'turn_right': -2.0, 'turn_back': -3.0}
 
 SHIPPED_RULE = 'warnsdorff_tie_rule.json'  # in the package's models
 SMALL_PART = 20  # a cut-off part of fewer cells than this is a small pocket left behind
+NEAR = 8  # moves: the unvisited cells this near the robot are its neighbourhood
 SETTLES = ('ties', 'every-move')
 "What a rule decides: the ties of Warnsdorff's rule, or every move onto an unvisited cell."
 
@@ -108,8 +110,12 @@ def warnsdorff_order() -> np.ndarray:
     return np.array([TURN_ORDER.get(name, 0.0) for name in TIE_FEATURES])
 
 
-def tie_features(known: np.ndarray, robot: Cell, move: int, heading: int) -> np.ndarray:
+def tie_features(known: np.ndarray, robot: Cell, move: int, heading: int,
+                 left_behind_too: bool = True) -> np.ndarray:
     """Return the TIE_FEATURES of stepping from `robot` by `move` with the robot facing `heading`.
+
+    `left_behind_too=False` leaves `left_behind`, the dearest (two searches), at 0: for a rule
+    that does not weigh it.
 
     Written with plain loops over a few cells: it runs once a tied move, where array
     allocations cost more than the arithmetic. The one full-map step, the parts a move would
@@ -159,7 +165,50 @@ def tie_features(known: np.ndarray, robot: Cell, move: int, heading: int) -> np.
     passable = [inside(cell) and known[cell] != OBSTACLE for cell in beside]  # in ACTIONS order
     along_rows, along_cols = passable[UP] or passable[DOWN], passable[LEFT] or passable[RIGHT]
     value['passage'] = float(along_rows != along_cols)
+    if left_behind_too:
+        value['left_behind'] = left_behind(known, robot, target)
     return np.array([value.get(name, 0.0) for name in TIE_FEATURES])
+
+
+def open_distances(open_cells: np.ndarray, start: Cell, limit: int) -> np.ndarray:
+    """Return the moves from `start` over `open_cells` to each cell (limit + 1 beyond `limit`).
+
+    Breadth-first search as repeated dilation of a boolean array: on the small window it is
+    given, a few array shifts cost less than a Python queue.
+    """
+    distance = np.full(open_cells.shape, limit + 1, dtype=np.int64)
+    reached = np.zeros(open_cells.shape, dtype=bool)
+    reached[start] = True
+    distance[start] = 0
+    for step in range(1, limit + 1):
+        grown = reached.copy()
+        grown[1:] |= reached[:-1]
+        grown[:-1] |= reached[1:]
+        grown[:, 1:] |= reached[:, :-1]
+        grown[:, :-1] |= reached[:, 1:]
+        grown &= open_cells
+        distance[grown & ~reached] = step
+        reached = grown
+    return distance
+
+
+def left_behind(known: np.ndarray, robot: Cell, target: Cell) -> float:
+    """Return the share of the unvisited cells near `robot` that stepping onto `target` leaves.
+
+    Near: within NEAR moves over known open cells. Left: further from `target` than from
+    `robot`. A move out through a door leaves most of the room it leaves.
+    """
+    top, left = max(robot[0] - NEAR, 0), max(robot[1] - NEAR, 0)
+    window = known[top:robot[0] + NEAR + 1, left:robot[1] + NEAR + 1]
+    open_cells = (window == FREE) | (window == VISITED)
+    here, there = (robot[0] - top, robot[1] - left), (target[0] - top, target[1] - left)
+    from_robot = open_distances(open_cells, here, NEAR)
+    near = (window == FREE) & (from_robot <= NEAR)
+    near[there] = False
+    if not near.any():
+        return 0.0
+    from_target = open_distances(open_cells, there, NEAR + 1)
+    return float((from_target[near] > from_robot[near]).mean())
 
 
 class LearnedTiesPlanner(WarnsdorffPlanner):
@@ -179,6 +228,7 @@ class LearnedTiesPlanner(WarnsdorffPlanner):
         else:
             self.rule_path = Path(rule) if rule is not None else shipped_file(SHIPPED_RULE)
             self.weights, self.settles = load_rule(self.rule_path)
+        self.left_behind_too = bool(self.weights[TIE_FEATURES.index('left_behind')])
 
     def local_move(self, known, robot):
         if self.settles == 'ties':
@@ -195,8 +245,8 @@ class LearnedTiesPlanner(WarnsdorffPlanner):
 
     def best_scored(self, moves: List[int], known: np.ndarray, robot: Cell) -> int:
         """Return the move among `moves` (in warnsdorff-bt's order) with the highest score."""
-        scores = [float(tie_features(known, robot, move, self.heading) @ self.weights)
-                  for move in moves]
+        scores = [float(tie_features(known, robot, move, self.heading, self.left_behind_too)
+                        @ self.weights) for move in moves]
         return moves[int(np.argmax(scores))]  # on equal scores the first in warnsdorff-bt's order
 
 
