@@ -7,6 +7,7 @@ import pytest
 
 from ccpp_learning.scale_dagger import label_round, main, round_episodes, ScaleConfig
 from ccpp_planner.dqn.policy_file import load_policy
+from ccpp_planner.policies.tie_rule import save_rule, warnsdorff_order
 
 
 def test_each_round_draws_fresh_maps_of_every_family_away_from_the_held_out_seeds():
@@ -53,3 +54,17 @@ def test_the_privileged_tie_teacher_settles_some_ties_otherwise_than_the_robots_
     _, _, privileged = label_round(None, episodes, 0.0, 1, 0, teacher='privileged-ties')
     differ = (np.nan_to_num(own) != np.nan_to_num(privileged)).any(axis=1)
     assert 0 < differ.sum() < 0.2 * len(differ)
+
+
+def test_warnsdorff_learned_teaches_with_the_rule_file_it_is_given(tmp_path):
+    # warnsdorff-bt drives, so every teacher labels the same states; the turn order alone is
+    # warnsdorff-bt's rule, and the shipped rule settles some ties otherwise.
+    rule = tmp_path / 'turn_order.json'
+    save_rule(rule, warnsdorff_order())
+    episodes = round_episodes(ScaleConfig(games=2, families='garden:16'), 2)
+    _, _, bt = label_round(None, episodes, 0.0, 1, 0, teacher='warnsdorff-bt')
+    _, _, turn_order = label_round(None, episodes, 0.0, 1, 0, teacher='warnsdorff-learned',
+                                   tie_rule=str(rule))
+    _, _, shipped = label_round(None, episodes, 0.0, 1, 0, teacher='warnsdorff-learned')
+    assert np.array_equal(np.nan_to_num(bt), np.nan_to_num(turn_order))
+    assert not np.array_equal(np.nan_to_num(bt), np.nan_to_num(shipped))
