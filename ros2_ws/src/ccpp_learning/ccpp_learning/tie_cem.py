@@ -68,6 +68,10 @@ class TieRuleConfig:
     'Share of the population the mean moves to.'
     spread: float = 1.0
     'Starting standard deviation of every weight but the fixed ones.'
+    features: str = 'first'
+    ('Comma-separated features the run searches: names, "first" for the 17 of the first rule '
+     '(all but onward and left_behind) or "all"; the others keep their starting weight. A rule '
+     'of every move always searches onward.')
     fixed: str = ''
     ('Comma-separated features kept at their starting weight (for instance '
      'map_down,map_left,map_right).')
@@ -79,6 +83,31 @@ class TieRuleConfig:
     seed: int = 5
     jobs: int = 1
     ray: str = ''
+
+
+FIRST_RULE = TIE_FEATURES[:TIE_FEATURES.index('onward')]  # the 17 features of the first rule
+
+
+def searched_features(spec: str) -> np.ndarray:
+    """Return, per feature of TIE_FEATURES, whether the `--features` list `spec` searches it."""
+    names = set()
+    for name in (part.strip() for part in spec.split(',') if part.strip()):
+        names |= ({'first': set(FIRST_RULE), 'all': set(TIE_FEATURES)}.get(name) or {name})
+    unknown = sorted(names - set(TIE_FEATURES))
+    if unknown:
+        raise SystemExit(f'--features: unknown {unknown}; known: {TIE_FEATURES}')
+    return np.array([name in names for name in TIE_FEATURES])
+
+
+def noise(rng: np.random.Generator, searched: np.ndarray) -> np.ndarray:
+    """Return a standard normal draw for each searched feature, 0 for the others.
+
+    Only the searched features draw, so a run searching the first rule's features draws the
+    same numbers as before features were added (the shipped rules' runs replay exactly).
+    """
+    draw = np.zeros(len(searched))
+    draw[searched] = rng.standard_normal(int(searched.sum()))
+    return draw
 
 
 def family_specs(families: str, seed: int, games: int) -> List[str]:
@@ -118,7 +147,9 @@ def train_tie_rule(config: TieRuleConfig, runs: Path = Path('runs')) -> Path:
     run_dir = runs / config.run_name
     run_dir.mkdir(parents=True, exist_ok=True)
     state_path, log_path = run_dir / 'state.json', run_dir / 'generations.csv'
-    free = np.array([name not in config.fixed.split(',') for name in TIE_FEATURES])
+    searched = searched_features(config.features)
+    searched[TIE_FEATURES.index('onward')] |= config.settles == 'every-move'  # a weight of its own
+    free = searched & np.array([name not in config.fixed.split(',') for name in TIE_FEATURES])
     if config.settles not in SETTLES:
         raise SystemExit(f'--settles {config.settles!r}: one of {SETTLES}')
     mean = load_rule(Path(config.start)).weights if config.start else warnsdorff_order()
@@ -139,7 +170,7 @@ def train_tie_rule(config: TieRuleConfig, runs: Path = Path('runs')) -> Path:
                                initial=start, total=config.generations):
             began = time.time()
             rng = np.random.default_rng([config.seed, generation])
-            population = [mean] + [mean + spread * rng.standard_normal(len(mean))
+            population = [mean] + [mean + spread * noise(rng, searched)
                                    for _ in range(config.population - 1)]
             specs = family_specs(config.families, config.seed * 1000 + generation, config.games)
             scores, base = fitness(fan, population, specs, f'generation {generation}',

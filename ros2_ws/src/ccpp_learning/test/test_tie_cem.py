@@ -5,7 +5,8 @@ import json
 
 import numpy as np
 
-from ccpp_learning.tie_cem import EVERY_MOVE_ONWARD, family_specs, main, moves_per_cell
+from ccpp_learning.tie_cem import (EVERY_MOVE_ONWARD, family_specs, main, moves_per_cell, noise,
+                                   searched_features)
 from ccpp_planner.policies.tie_rule import load_rule, save_rule, TIE_FEATURES, warnsdorff_order
 
 
@@ -32,6 +33,8 @@ def test_a_run_resumes_after_its_last_generation_and_exports_a_loadable_rule(tmp
     rule = load_rule(tmp_path / 'tiny' / 'rule.json').weights
     fixed = [TIE_FEATURES.index(name) for name in ('map_down', 'map_left', 'map_right')]
     assert np.all(rule[fixed] == 0)  # the fixed features kept their starting weight
+    later = [TIE_FEATURES.index(name) for name in ('onward', 'left_behind')]
+    assert np.all(rule[later] == 0)  # by default only the first rule's features are searched
     about = json.loads((tmp_path / 'tiny' / 'rule.json').read_text())
     assert about['trained_by'] == 'ccpp-train-ties'
 
@@ -48,3 +51,13 @@ def test_a_run_of_every_move_starts_from_a_given_rule_and_exports_a_rule_of_ever
     # The start has no degree weight; a rule of every move starts with Warnsdorff's rule first.
     assert abs(rule.weights[TIE_FEATURES.index('onward')] - EVERY_MOVE_ONWARD) < 0.2
     assert np.allclose(rule.weights[:3], warnsdorff_order()[:3], atol=0.2)
+
+
+def test_only_the_searched_features_draw_so_a_run_of_the_first_rule_replays_exactly():
+    first = searched_features('first')
+    assert first.sum() == 17 and not first[TIE_FEATURES.index('left_behind')]
+    assert searched_features('all').all()
+    assert searched_features('first,left_behind').sum() == 18
+    draw = noise(np.random.default_rng([5, 0]), first)
+    assert np.array_equal(draw[first], np.random.default_rng([5, 0]).standard_normal(17))
+    assert np.all(draw[~first] == 0)
