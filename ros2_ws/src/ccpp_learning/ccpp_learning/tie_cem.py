@@ -147,13 +147,13 @@ def train_tie_rule(config: TieRuleConfig, runs: Path = Path('runs')) -> Path:
     run_dir = runs / config.run_name
     run_dir.mkdir(parents=True, exist_ok=True)
     state_path, log_path = run_dir / 'state.json', run_dir / 'generations.csv'
-    searched = searched_features(config.features)
-    searched[TIE_FEATURES.index('onward')] |= config.settles == 'every-move'  # a weight of its own
-    free = searched & np.array([name not in config.fixed.split(',') for name in TIE_FEATURES])
     if config.settles not in SETTLES:
         raise SystemExit(f'--settles {config.settles!r}: one of {SETTLES}')
-    mean = load_rule(Path(config.start)).weights if config.start else warnsdorff_order()
     onward = TIE_FEATURES.index('onward')
+    searched = searched_features(config.features)
+    searched[onward] |= config.settles == 'every-move'  # a weight of its own
+    free = searched & np.array([name not in config.fixed.split(',') for name in TIE_FEATURES])
+    mean = load_rule(Path(config.start)).weights if config.start else warnsdorff_order()
     if config.settles == 'every-move' and mean[onward] == 0:
         mean[onward] = EVERY_MOVE_ONWARD
     spread, start = np.where(free, config.spread, 0.0), 0

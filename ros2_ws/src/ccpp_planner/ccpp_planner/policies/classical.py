@@ -24,6 +24,11 @@ TURN_RIGHT = {v: k for k, v in TURN_LEFT.items()}
 REVERSE = {UP: DOWN, DOWN: UP, LEFT: RIGHT, RIGHT: LEFT}
 
 
+def turn_order(heading: int) -> tuple:
+    """Return the four moves as turns from `heading`: left, straight, right, back."""
+    return TURN_LEFT[heading], heading, TURN_RIGHT[heading], REVERSE[heading]
+
+
 class RandomPolicy(Policy):
     """Uniformly random moves (bumps included), the thesis' weakest baseline."""
 
@@ -151,10 +156,9 @@ class WarnsdorffPlanner(SpiralPlanner):
     """
 
     def local_move(self, known, robot):
-        order = (TURN_LEFT[self.heading], self.heading, TURN_RIGHT[self.heading],
-                 REVERSE[self.heading])
         degrees = [(onward_degree(known, neighbour(robot, action), robot), action)
-                   for action in order if is_unvisited_free(known, neighbour(robot, action))]
+                   for action in turn_order(self.heading)
+                   if is_unvisited_free(known, neighbour(robot, action))]
         if not degrees:
             return None
         fewest = min(degree for degree, _ in degrees)

@@ -35,8 +35,7 @@ from ccpp_planner.game.grid import (Cell, DOWN, FREE, LEFT, neighbour, OBSTACLE,
                                     UP, VISITED)
 from ccpp_planner.game.search import onward_degree
 from ccpp_planner.policies.base import Policy, shipped_file
-from ccpp_planner.policies.classical import (is_unvisited_free, REVERSE, TURN_LEFT, TURN_RIGHT,
-                                             WarnsdorffPlanner)
+from ccpp_planner.policies.classical import is_unvisited_free, turn_order, WarnsdorffPlanner
 
 TIE_FEATURES = (
     'turn_straight', 'turn_right', 'turn_back',  # the move's turn; left is the reference
@@ -126,7 +125,7 @@ def tie_features(known: np.ndarray, robot: Cell, move: int, heading: int,
     rows, cols = known.shape
     inside = lambda cell: 0 <= cell[0] < rows and 0 <= cell[1] < cols  # noqa: E731
     value: Dict[str, float] = {}
-    turn = (TURN_LEFT[heading], heading, TURN_RIGHT[heading], REVERSE[heading]).index(move)
+    turn = turn_order(heading).index(move)
     if turn:
         value[('turn_straight', 'turn_right', 'turn_back')[turn - 1]] = 1.0
     if move != UP:
@@ -233,9 +232,8 @@ class LearnedTiesPlanner(WarnsdorffPlanner):
     def local_move(self, known, robot):
         if self.settles == 'ties':
             return super().local_move(known, robot)
-        order = (TURN_LEFT[self.heading], self.heading, TURN_RIGHT[self.heading],
-                 REVERSE[self.heading])
-        moves = [action for action in order if is_unvisited_free(known, neighbour(robot, action))]
+        moves = [action for action in turn_order(self.heading)
+                 if is_unvisited_free(known, neighbour(robot, action))]
         if len(moves) < 2:
             return moves[0] if moves else None
         return self.best_scored(moves, known, robot)
