@@ -49,7 +49,7 @@ from ccpp_learning.scale_dagger import label_round, round_episodes, ScaleConfig
 from ccpp_learning.tie_cem import family_specs
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.observation import MultiScaleObservation
-from ccpp_planner.dqn.policy_file import export_policy, policy_weights
+from ccpp_planner.dqn.policy_file import export_policy, policy_members, policy_weights
 from ccpp_planner.game.coverage_game import reachable_cells
 from ccpp_planner.game.grid import ACTION_STEPS, FREE, OBSTACLE, UNKNOWN, VISITED
 from ccpp_planner.game.maps import parse_map_spec
@@ -66,7 +66,7 @@ MOVE_COST = 1e-3  # RolloutPlanner's: a rollout scores cells covered minus 1e-3 
 
 
 def shipped_v3() -> torch.nn.Module:
-    network = make_network(MultiScaleObservation().spec)
+    network = make_network(MultiScaleObservation().spec, policy_members(V3))
     network.load_state_dict(policy_weights(V3, network))
     network.eval()
     return network

@@ -14,12 +14,14 @@ against the set of best moves (ccpp_learning.dagger).
 Maps of each round are fresh draws of the families in `--families` (seeds from 1000 up, never
 the benchmark's held-out seeds 7 and 11). Each round saves labels-K.npz and network-K.pt and
 appends a line to rounds.csv with a held-out evaluation (garden 32 x 32, seed 500), so a run
-resumes after its last finished round and the best round is exported as policy.pt.
+resumes after its last finished round and the best round is exported as policy.pt, or, with
+`--ensemble 1,2,3`, the mean of those rounds' networks (ccpp_planner.dqn.networks.QEnsemble).
 """
 
 import csv
 from dataclasses import asdict, dataclass
 from pathlib import Path
+import re
 import sys
 import tempfile
 import time
@@ -62,7 +64,9 @@ class ScaleConfig:
      '"NAME@SIDE,...,NAME": the first whose SIDE is at least the longer side of the map, the '
      'last for the rest (warnsdorff-rollout@10,warnsdorff-bt).')
     tie_rule: str = ''
-    "warnsdorff-learned's rule file when it teaches (empty: the shipped rule)."
+    ("warnsdorff-learned's rule file when it teaches (empty: the shipped rule); per map family as "
+     '"KIND=FILE,...,FILE": the file of the family whose KIND names the map (rooms=a.json), the '
+     'last for the rest.')
     explore: float = 0.05
     epochs: int = 8
     learning_rate: float = 3e-4
@@ -72,6 +76,9 @@ class ScaleConfig:
     'Label over Ray: auto, local or a cluster address (ccpp_learning.fanout); empty: the pool.'
     eval_maps: int = 10
     seed: int = 1
+    ensemble: str = ''
+    ('Rounds whose networks policy.pt averages (a QEnsemble), as 1,2,3; empty: the best round '
+     'alone. A finished run re-exports with the rounds given.')
 
 
 def round_episodes(config: ScaleConfig, round_index: int) -> List[Episode]:
@@ -95,6 +102,24 @@ def teacher_for(spec: str, shape: Sequence[int]) -> str:
     return choices[-1].partition('@')[0]
 
 
+def rule_for(spec: str, map_id: str) -> str:
+    """Return the rule file `spec` names for the map `map_id` ('KIND=FILE,...,FILE' or 'FILE').
+
+    The teacher may know what the robot does not, the family of the map among them: the
+    student has to tell a room from a garden by what it sees.
+    """
+    files = [part.strip() for part in spec.split(',') if part.strip()]
+    rest = [part for part in files if '=' not in part]
+    if len(rest) > 1 or any(not part.partition('=')[2] for part in files if '=' in part):
+        raise ValueError(f'tie rule {spec!r}: KIND=FILE pairs and at most one FILE for the rest')
+    kind = re.match(r'[a-z_]*', map_id).group(0)  # type: ignore[union-attr]
+    for part in files:
+        name, _, path = part.partition('=')
+        if '=' in part and name == kind:
+            return path
+    return rest[0] if rest else ''
+
+
 def teacher_scores(teacher, known: np.ndarray, robot, left: int) -> np.ndarray:
     """Return the teacher's move scores: a RolloutTeacher's, or 1 for a planner's own move."""
     if isinstance(teacher, RolloutTeacher):
@@ -109,8 +134,8 @@ def label_share(model: Optional[str], episodes: Sequence[Episode], explore: floa
                 tie_rule: str = '') -> Labels:
     """Play `episodes` and label every state with the privileged teacher's move scores.
 
-    The driver is dqn+safety of `model`, or warnsdorff-bt when `model` is None; `tie_rule` is
-    the rule file of a teacher that takes one (warnsdorff-learned).
+    The driver is dqn+safety of `model`, or warnsdorff-bt when `model` is None; `tie_rule` names
+    the rule file of a teacher that takes one (warnsdorff-learned), per family (`rule_for`).
     """
     torch.set_num_threads(1)
     observation = MultiScaleObservation()
@@ -122,10 +147,11 @@ def label_share(model: Optional[str], episodes: Sequence[Episode], explore: floa
         driver = (make_policy('dqn+safety', model=Path(model)) if model
                   else make_policy('warnsdorff-bt'))
         name = teacher_for(teacher_name, episode.obstacles.shape)
+        rule = rule_for(tie_rule, episode.map_id)
         teacher = (RolloutTeacher(episode.obstacles) if name == 'privileged-rollout'
                    else TieBreakTeacher(episode.obstacles) if name == 'privileged-ties'
-                   else make_policy(name, **({'rule': Path(tie_rule)}
-                                             if tie_rule and takes_rule(name) else {})))
+                   else make_policy(name, **({'rule': Path(rule)}
+                                             if rule and takes_rule(name) else {})))
         rows, cols = episode.obstacles.shape
         game = CoverageGames(1, rows, cols)
         game.reset_game(0, episode.obstacles, episode.start, episode.budget)
@@ -223,13 +249,29 @@ def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
                'eval_safe_coverage': round(safe, 4), 'seconds': round(time.time() - began, 1)}
         append_row(log_path, row)
         tqdm.write(str(row))
-    return export_best(run_dir, spec)
+    return export_best(run_dir, spec, config.ensemble)
 
 
-def export_best(run_dir: Path, spec) -> Path:
-    """Copy the best round to policy.pt: most held-out coverage, then fewest moves per cell."""
+def export_best(run_dir: Path, spec, ensemble: str = '') -> Path:
+    """Copy the best round to policy.pt: most held-out coverage, then fewest moves per cell.
+
+    With `ensemble` ('1,2,3'), policy.pt is the mean of those rounds' networks instead.
+    """
     with open(run_dir / 'rounds.csv') as stream:
         rows = list(csv.DictReader(stream))
+    if ensemble:
+        rounds = [int(part) for part in ensemble.split(',') if part.strip()]
+        missing = [r for r in rounds if not (run_dir / f'network-{r}.pt').is_file()]
+        if missing:
+            raise SystemExit(f'--ensemble {ensemble}: no network of round(s) {missing} in '
+                             f'{run_dir}')
+        network = make_network(spec, len(rounds))
+        for member, index in zip(network.members if len(rounds) > 1 else [network], rounds):
+            member.load_state_dict(torch.load(run_dir / f'network-{index}.pt'))
+        path = export_policy(network, spec, run_dir / 'policy.pt',
+                             {'trained_by': 'ccpp-train-scale', 'rounds': rounds})
+        print(f'exported {path}: the mean of rounds {rounds}')
+        return path
 
     def rank(row):
         moves = float(row['eval_moves_per_cell'])

@@ -25,6 +25,7 @@ lowest against warnsdorff-bt's, family by family, is kept (best_network.pt, poli
 progress.csv has every evaluation.
 """
 
+import copy
 import csv
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -46,7 +47,8 @@ from ccpp_learning.run_files import parse_config
 from ccpp_learning.train import apply_update
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.observation import EgocentricFeatures, MultiScaleObservation
-from ccpp_planner.dqn.policy_file import export_policy, policy_weights, sidecar_path
+from ccpp_planner.dqn.policy_file import (export_policy, policy_members, policy_weights,
+                                          sidecar_path)
 from ccpp_planner.game.coverage_game import CoverageGames, RewardConfig
 from ccpp_planner.game.maps import Episode, parse_map_spec
 from ccpp_planner.policies.dqn import model_set
@@ -193,12 +195,22 @@ def update(network: nn.Module, target: nn.Module, optimizer, config: FinetuneCon
     return apply_update(network, target, optimizer, loss, config.tau)
 
 
-def initial_weights(init: str, network: nn.Module) -> dict:
-    """Return the weights named by `init`: read back from a policy file, or a saved state dict."""
+def initial_network(init: str, spec) -> nn.Module:
+    """Return the network named by `init`: read back from a policy file, or a saved state dict.
+
+    An ensemble (a policy file of several members, or a state dict of a `QEnsemble`) is
+    fine-tuned as a whole.
+    """
     path = model_set(init)[-1][1]
     if sidecar_path(path).is_file():
-        return policy_weights(path, network)
-    return torch.load(path)
+        network = make_network(spec, policy_members(path))
+        network.load_state_dict(policy_weights(path, network))
+        return network
+    weights = torch.load(path)
+    members = len({key.split('.')[1] for key in weights if key.startswith('members.')})
+    network = make_network(spec, members or 1)
+    network.load_state_dict(weights)
+    return network
 
 
 def finetune(config: FinetuneConfig, runs: Path = Path('runs')) -> Path:
@@ -209,9 +221,8 @@ def finetune(config: FinetuneConfig, runs: Path = Path('runs')) -> Path:
     torch.set_num_threads(1)
     rng = np.random.default_rng(config.seed)
     spec = MultiScaleObservation().spec
-    network, target = make_network(spec), make_network(spec)
-    network.load_state_dict(initial_weights(config.init, network))
-    target.load_state_dict(network.state_dict())
+    network = initial_network(config.init, spec)
+    target = copy.deepcopy(network)
     optimizer = torch.optim.Adam(network.parameters(), lr=config.learning_rate)
     anchor = None
     if config.anchor:

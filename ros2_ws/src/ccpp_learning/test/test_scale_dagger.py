@@ -4,8 +4,10 @@ import csv
 
 import numpy as np
 import pytest
+import torch
 
-from ccpp_learning.scale_dagger import label_round, main, round_episodes, ScaleConfig
+from ccpp_learning.scale_dagger import label_round, main, round_episodes, rule_for, ScaleConfig
+from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.policy_file import load_policy
 from ccpp_planner.policies.tie_rule import save_rule, warnsdorff_order
 
@@ -36,6 +38,21 @@ def test_a_run_resumes_after_its_last_round_and_exports_a_loadable_policy(tmp_pa
     assert rounds == [0, 1]
     _, spec, sidecar = load_policy(tmp_path / 'tiny' / 'policy.pt')
     assert spec.version == 3 and sidecar['trained_by'] == 'ccpp-train-scale'
+    # A finished run re-exports the mean of the rounds named.
+    assert main(common + ['--rounds', '2', '--ensemble', '0,1']) == 0
+    frozen, _, sidecar = load_policy(tmp_path / 'tiny' / 'policy.pt')
+    assert sidecar['members'] == 2 and sidecar['rounds'] == [0, 1]
+    planes = torch.rand(8, spec.planes, spec.height, spec.width) * 255
+    features = torch.rand(8, spec.features)
+    rounds = []
+    for index in (0, 1):
+        network = make_network(spec)
+        network.load_state_dict(torch.load(tmp_path / 'tiny' / f'network-{index}.pt'))
+        rounds.append(network.eval()(planes, features))
+    with torch.no_grad():
+        assert torch.allclose(frozen(planes, features), (rounds[0] + rounds[1]) / 2, atol=1e-5)
+    with pytest.raises(SystemExit, match=r'no network of round\(s\) \[2\]'):
+        main(common + ['--rounds', '2', '--ensemble', '1,2'])
 
 
 @pytest.mark.parametrize('teacher', ['warnsdorff-bt', 'warnsdorff-ties', 'privileged-ties'])
@@ -68,3 +85,23 @@ def test_warnsdorff_learned_teaches_with_the_rule_file_it_is_given(tmp_path):
     _, _, shipped = label_round(None, episodes, 0.0, 1, 0, teacher='warnsdorff-learned')
     assert np.array_equal(np.nan_to_num(bt), np.nan_to_num(turn_order))
     assert not np.array_equal(np.nan_to_num(bt), np.nan_to_num(shipped))
+
+
+def test_a_rule_per_family_teaches_the_maps_of_that_family_and_the_shipped_rule_the_rest(tmp_path):
+    rule = tmp_path / 'turn_order.json'
+    save_rule(rule, warnsdorff_order())
+    garden, rooms = round_episodes(ScaleConfig(games=2, families='garden:16,rooms:16'), 2)
+    for episode, taught_by_turn_order in ((garden, True), (rooms, False)):
+        _, _, bt = label_round(None, [episode], 0.0, 1, 0, teacher='warnsdorff-bt')
+        _, _, per_family = label_round(None, [episode], 0.0, 1, 0, teacher='warnsdorff-learned',
+                                       tie_rule=f'garden={rule}')
+        same = np.array_equal(np.nan_to_num(bt), np.nan_to_num(per_family))
+        assert same == taught_by_turn_order, episode.map_id
+
+
+def test_a_rule_spec_names_a_file_per_family_and_refuses_two_for_the_rest():
+    assert rule_for('rooms=a.json,b.json', 'rooms40-21-0') == 'a.json'
+    assert rule_for('rooms=a.json,b.json', 'garden32-1000-3') == 'b.json'
+    assert rule_for('rooms=a.json', 'field48-1000-0') == ''  # the shipped rule
+    with pytest.raises(ValueError, match='at most one FILE'):
+        rule_for('a.json,b.json', 'rooms40-21-0')

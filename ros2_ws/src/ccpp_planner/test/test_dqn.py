@@ -105,12 +105,13 @@ def test_the_shipped_set_plays_the_window_network_on_small_areas_and_the_multi_s
 def test_a_shipped_models_weights_read_back_give_its_q_values_to_train_on(name, tmp_path):
     import torch
     from ccpp_planner.dqn.networks import make_network
-    from ccpp_planner.dqn.policy_file import export_policy, load_policy, policy_weights
+    from ccpp_planner.dqn.policy_file import (export_policy, load_policy, policy_members,
+                                              policy_weights)
     from ccpp_planner.policies.dqn import model_set
 
     path = model_set(name)[-1][1]
     shipped, spec, _ = load_policy(path)
-    network = make_network(spec)
+    network = make_network(spec, policy_members(path))
     weights = policy_weights(path, network)
     assert set(weights) == set(network.state_dict())
     # Exported again, the weights make the same policy file, Q-value for Q-value.
@@ -118,3 +119,36 @@ def test_a_shipped_models_weights_read_back_give_its_q_values_to_train_on(name, 
     planes = torch.rand(16, spec.planes, spec.height, spec.width) * 255
     features = torch.rand(16, spec.features)
     assert torch.allclose(again(planes, features), shipped(planes, features), atol=1e-5)
+
+
+def test_an_ensemble_plays_the_mean_q_values_of_its_members_and_reads_back_member_by_member(
+        tmp_path):
+    import torch
+    from ccpp_planner.dqn.networks import make_network
+    from ccpp_planner.dqn.observation import MultiScaleObservation
+    from ccpp_planner.dqn.policy_file import (export_policy, load_policy, policy_members,
+                                              policy_weights, PolicyFileError)
+
+    spec = MultiScaleObservation().spec
+    torch.manual_seed(3)
+    ensemble = make_network(spec, 3)
+    path = export_policy(ensemble, spec, tmp_path / 'three.pt')
+    frozen, _, _ = load_policy(path)
+    planes = torch.rand(16, spec.planes, spec.height, spec.width) * 255
+    features = torch.rand(16, spec.features)
+    with torch.no_grad():
+        mean = sum(member.eval()(planes, features) for member in ensemble.members) / 3
+        assert torch.allclose(frozen(planes, features), mean, atol=1e-5)
+    assert policy_members(path) == 3
+    again = make_network(spec, policy_members(path))
+    again.load_state_dict(policy_weights(path, again))
+    for member, read in zip(ensemble.members, again.members):
+        pairs = zip(member.state_dict().values(), read.state_dict().values())
+        assert all(torch.equal(a, b) for a, b in pairs)
+    with pytest.raises(PolicyFileError, match='do not give its Q-values'):
+        policy_weights(path, make_network(spec))  # one network cannot hold three
+    # The planner runs an ensemble file as it runs one network (untrained here, so only: no
+    # bump, and the whole budget played).
+    result = play_episode(make_policy('dqn+safety', model=path),
+                          next(iter(thesis_episodes(1, seed=5))))
+    assert result.bumps == 0 and result.moves == result.budget

@@ -3,6 +3,8 @@
 * ``thesis`` — two padded convolutions, three fully connected layers of 128, 4 Q-values.
 * ``ccpp`` — a multilayer perceptron over the planes (v2: one window; v3: four scales) and the
   features with a dueling head; one network runs on maps of any size.
+
+Either can be a `QEnsemble`: the mean Q-values of several networks of one preset.
 """
 
 import torch
@@ -55,6 +57,28 @@ class EgocentricQNetwork(nn.Module):
         return self.value(hidden) + advantage - advantage.mean(dim=1, keepdim=True)
 
 
-def make_network(spec: ObservationSpec) -> nn.Module:
-    """Return a fresh Q-network for `spec`."""
-    return EgocentricQNetwork(spec) if spec.preset == 'ccpp' else ThesisQNetwork(spec)
+class QEnsemble(nn.Module):
+    """The mean Q-values of several networks of one observation (an ensemble of students).
+
+    Networks trained on the same labels err in different states; their mean errs less often
+    than any one of them (docs/benchmark.md section 1b, "An ensemble of rounds"). Each member
+    costs one forward pass: about 0.27 ms for a v3 network on one core.
+    """
+
+    def __init__(self, members) -> None:
+        super().__init__()
+        self.members = nn.ModuleList(members)
+        self.actions = len(ACTIONS)
+
+    def forward(self, planes: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        total = torch.zeros(planes.shape[0], self.actions)
+        for member in self.members:
+            total = total + member(planes, features)
+        return total / len(self.members)
+
+
+def make_network(spec: ObservationSpec, members: int = 1) -> nn.Module:
+    """Return a fresh Q-network for `spec`; a `QEnsemble` of that many where `members` > 1."""
+    def one() -> nn.Module:
+        return EgocentricQNetwork(spec) if spec.preset == 'ccpp' else ThesisQNetwork(spec)
+    return one() if members == 1 else QEnsemble([one() for _ in range(members)])

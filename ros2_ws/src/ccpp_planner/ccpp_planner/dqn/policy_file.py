@@ -11,6 +11,7 @@ from typing import Dict, Optional, Tuple
 import torch
 from torch import nn
 
+from ccpp_planner.dqn.networks import QEnsemble
 from ccpp_planner.dqn.observation import ObservationSpec, SUPPORTED_VERSIONS
 from ccpp_planner.game.grid import ACTIONS
 
@@ -33,9 +34,20 @@ def export_policy(network: nn.Module, spec: ObservationSpec, path: Path,
     scripted = torch.jit.freeze(torch.jit.script(network))
     scripted.save(str(path))
     sidecar = {'format': 'ccpp-dqn-policy', 'observation': spec.to_json(),
-               'actions': list(ACTIONS), **(metadata or {})}
+               'actions': list(ACTIONS), 'members': policy_members_of(network),
+               **(metadata or {})}
     sidecar_path(path).write_text(json.dumps(sidecar, indent=2, default=str))
     return path
+
+
+def policy_members_of(network: nn.Module) -> int:
+    """Return how many networks `network` averages: a `QEnsemble`'s members, else 1."""
+    return len(network.members) if isinstance(network, QEnsemble) else 1
+
+
+def policy_members(path: Path) -> int:
+    """Return how many networks the policy file at `path` averages (its sidecar's 'members')."""
+    return int(load_policy(path)[2].get('members', 1))
 
 
 def load_policy(path: Path) -> Tuple[torch.jit.ScriptModule, ObservationSpec, Dict]:
@@ -82,35 +94,41 @@ def policy_weights(path: Path, network: nn.Module) -> Dict[str, torch.Tensor]:
 
     Freezing folds the parameters into the graph as constants, so a shipped model can be trained
     further only by reading them back: each linear layer of the graph gives its weight and bias
-    to the layer of `network` with that weight's shape. Where two layers share a shape, a
-    parameter is left over, or the network rebuilt from them does not give the file's Q-values,
-    PolicyFileError says so instead of guessing.
+    to the layer of `network` with that weight's shape (of an ensemble, member by member, in
+    the order the graph runs them; `make_network(spec, policy_members(path))` builds the network
+    to read into). Where two layers of a member share a shape, a parameter is left over, or the
+    network rebuilt from them does not give the file's Q-values, PolicyFileError says so
+    instead of guessing.
     """
     module, spec, _ = load_policy(path)
-    layers: Dict[tuple, str] = {}
-    for name, layer in network.named_modules():
-        if isinstance(layer, nn.Linear):
-            shape = tuple(layer.weight.shape)
-            if shape in layers:
-                raise PolicyFileError(f'policy file {path}: layers {layers[shape]} and {name} '
-                                      f'have the same shape {shape}')
-            layers[shape] = name
+    members = list(network.members) if isinstance(network, QEnsemble) else [network]
+    prefixes = [f'members.{i}.' for i in range(len(members))] if len(members) > 1 else ['']
+    nodes = [node for node in module.graph.nodes() if node.kind() == 'aten::linear']
+    per_member = len(nodes) // len(members)
     weights: Dict[str, torch.Tensor] = {}
-    for node in module.graph.nodes():
-        if node.kind() != 'aten::linear':
-            continue
-        weight, bias = (node.inputsAt(i).node() for i in (1, 2))
-        if weight.kind() != 'prim::Constant' or bias.kind() != 'prim::Constant':
-            raise PolicyFileError(f'policy file {path} is not frozen: no constant weights')
-        weight_value: torch.Tensor = weight.output().toIValue()  # type: ignore[assignment]
-        bias_value: torch.Tensor = bias.output().toIValue()  # type: ignore[assignment]
-        shape = tuple(weight_value.shape)
-        name = layers.get(shape)
-        if name is None:
-            raise PolicyFileError(f'policy file {path}: a layer of shape {shape} is not in '
-                                  'the network')
-        weights[f'{name}.weight'] = weight_value.detach().clone()
-        weights[f'{name}.bias'] = bias_value.detach().clone()
+    # An ensemble's graph runs its members in turn: each member's layers form one chunk.
+    for index, (member, prefix) in enumerate(zip(members, prefixes)):
+        layers: Dict[tuple, str] = {}
+        for name, layer in member.named_modules():
+            if isinstance(layer, nn.Linear):
+                shape = tuple(layer.weight.shape)
+                if shape in layers:
+                    raise PolicyFileError(f'policy file {path}: layers {layers[shape]} and '
+                                          f'{name} have the same shape {shape}')
+                layers[shape] = name
+        for node in nodes[index * per_member:(index + 1) * per_member]:
+            weight, bias = (node.inputsAt(i).node() for i in (1, 2))
+            if weight.kind() != 'prim::Constant' or bias.kind() != 'prim::Constant':
+                raise PolicyFileError(f'policy file {path} is not frozen: no constant weights')
+            weight_value: torch.Tensor = weight.output().toIValue()  # type: ignore[assignment]
+            bias_value: torch.Tensor = bias.output().toIValue()  # type: ignore[assignment]
+            shape = tuple(weight_value.shape)
+            name = layers.get(shape)
+            if name is None:
+                raise PolicyFileError(f'policy file {path}: a layer of shape {shape} is not in '
+                                      'the network')
+            weights[f'{prefix}{name}.weight'] = weight_value.detach().clone()
+            weights[f'{prefix}{name}.bias'] = bias_value.detach().clone()
     missing = set(network.state_dict()) - set(weights)
     if missing:
         raise PolicyFileError(f'policy file {path}: no weights for {sorted(missing)}')
