@@ -60,9 +60,10 @@ class EgocentricQNetwork(nn.Module):
 class QEnsemble(nn.Module):
     """The mean Q-values of several networks of one observation (an ensemble of students).
 
-    Networks trained on the same labels err in different states; their mean errs less often
-    than any one of them (docs/benchmark.md section 1b, "An ensemble of rounds"). Each member
-    costs one forward pass: about 0.27 ms for a v3 network on one core.
+    Networks trained on the same labels err in different states, so their mean may err less.
+    Tried on the shipped run's DAgger rounds, it was level with one network on the held-out
+    maps and is not shipped (docs/benchmark.md section 1b, "Tried after it"). Each member
+    costs one forward pass: 0.07 to 0.09 ms for a v3 network on one core.
     """
 
     def __init__(self, members) -> None:
