@@ -22,10 +22,18 @@ def parse_config(config_type: Type[Config], prog: str, doc: str,
 
 
 def append_row(path: Path, row: Dict[str, Any]) -> None:
-    """Append `row` to the CSV log at `path`, with a header line when the file is new."""
+    """Append `row` to the CSV log at `path`, with a header line when the file is new.
+
+    A log begun by an older version keeps its columns: a column it lacks is left out of the
+    rows appended to it, so a resumed run's log stays readable.
+    """
     first = not path.exists()
+    fields = list(row)
+    if not first:
+        with open(path, newline='') as stream:
+            fields = next(csv.reader(stream), fields)
     with open(path, 'a', newline='') as stream:
-        writer = csv.DictWriter(stream, fieldnames=list(row))
+        writer = csv.DictWriter(stream, fieldnames=fields, extrasaction='ignore')
         if first:
             writer.writeheader()
         writer.writerow(row)

@@ -13,7 +13,8 @@ against the set of best moves (ccpp_learning.dagger).
 
 Maps of each round are fresh draws of the families in `--families` (seeds from 1000 up, never
 the benchmark's held-out seeds 7 and 11). Each round saves labels-K.npz and network-K.pt and
-appends a line to rounds.csv with a held-out evaluation (garden 32 x 32, seed 500), so a run
+appends a line to rounds.csv with a held-out evaluation (garden 32 x 32, seed 500) and the
+agreement with the teacher on the round's fresh states before training on them, so a run
 resumes after its last finished round and the best round is exported as policy.pt, or, with
 `--ensemble 1,2,3`, the mean of those rounds' networks (ccpp_planner.dqn.networks.QEnsemble).
 """
@@ -234,6 +235,9 @@ def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
                               config.seed + round_index, config.ray or None, config.teacher,
                               config.tie_rule)
         save_labels(run_dir / f'labels-{round_index}.npz', new)
+        # Before training on them: how well the network imitates its teacher on states it has
+        # not seen, its own (the training agreement below is on labels it has just fitted).
+        unseen = agreement(network, new)
         labels.append(new)
         every = tuple(np.concatenate([part[i] for part in labels]) for i in range(3))
         losses = fine_tune(network, every, config.epochs, config.learning_rate, config.margin,
@@ -246,7 +250,8 @@ def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
         row = {'round': round_index, 'labels': len(every[2]), 'new_labels': len(new[2]),
                'agreement': round(agreement(network, new), 4), 'loss': round(losses[-1], 5),
                'eval_moves_per_cell': round(moves, 4), 'eval_alone_coverage': round(alone, 4),
-               'eval_safe_coverage': round(safe, 4), 'seconds': round(time.time() - began, 1)}
+               'eval_safe_coverage': round(safe, 4), 'seconds': round(time.time() - began, 1),
+               'unseen_agreement': round(unseen, 4)}
         append_row(log_path, row)
         tqdm.write(str(row))
     return export_best(run_dir, spec, config.ensemble)

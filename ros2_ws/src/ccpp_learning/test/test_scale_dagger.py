@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 
+from ccpp_learning.run_files import append_row
 from ccpp_learning.scale_dagger import label_round, main, round_episodes, rule_for, ScaleConfig
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.policy_file import load_policy
@@ -34,8 +35,9 @@ def test_a_run_resumes_after_its_last_round_and_exports_a_loadable_policy(tmp_pa
     assert main(common + ['--rounds', '1']) == 0
     assert main(common + ['--rounds', '2']) == 0
     with open(tmp_path / 'tiny' / 'rounds.csv') as stream:
-        rounds = [int(row['round']) for row in csv.DictReader(stream)]
-    assert rounds == [0, 1]
+        rows = list(csv.DictReader(stream))
+    assert [int(row['round']) for row in rows] == [0, 1]
+    assert all(0.0 <= float(row['unseen_agreement']) <= 1.0 for row in rows)
     _, spec, sidecar = load_policy(tmp_path / 'tiny' / 'policy.pt')
     assert spec.version == 3 and sidecar['trained_by'] == 'ccpp-train-scale'
     # A finished run re-exports the mean of the rounds named.
@@ -105,3 +107,12 @@ def test_a_rule_spec_names_a_file_per_family_and_refuses_two_for_the_rest():
     assert rule_for('rooms=a.json', 'field48-1000-0') == ''  # the shipped rule
     with pytest.raises(ValueError, match='at most one FILE'):
         rule_for('a.json,b.json', 'rooms40-21-0')
+
+
+def test_a_log_begun_by_an_older_version_keeps_its_columns_when_a_run_resumes(tmp_path):
+    log = tmp_path / 'rounds.csv'
+    append_row(log, {'round': 0, 'loss': 0.5})
+    append_row(log, {'round': 1, 'loss': 0.25, 'unseen_agreement': 0.97})
+    with open(log) as stream:
+        rows = list(csv.DictReader(stream))
+    assert rows == [{'round': '0', 'loss': '0.5'}, {'round': '1', 'loss': '0.25'}]
