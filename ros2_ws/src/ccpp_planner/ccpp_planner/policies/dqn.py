@@ -12,8 +12,9 @@ The ccpp preset is a set of two networks chosen by the area's longer side (MODEL
 network (an 11 x 11 window, trained on 10 x 10 games) up to 19 cells a side, the ccpp v3 multi-
 scale network (trained on 10 x 10 to 64 x 64 areas by DAgger from warnsdorff-learned) above. The
 crossing was measured with dqn+safety on gardens of held-out seed 21 (40 maps a size,
-`ccpp-bench --maps garden:40:21:SIDE --model ...`), moves per reachable cell, v2 against v3:
-16 cells 1.055 / 1.064, 18 cells 1.046 / 1.053, 20 cells 1.046 / 1.035, 24 cells 1.061 / 1.037.
+`ccpp-bench --maps garden:40:21:SIDE --model ...`), moves per reachable cell, v2 against the
+shipped v3: 16 cells 1.055 / 1.065, 18 cells 1.046 / 1.046, 20 cells 1.046 / 1.035, 24 cells
+1.061 / 1.029 (docs/benchmark.md section 1b).
 A `model` of the form 'a.pt@19,b.pt' gives any such set; a bare file name is looked up among
 the shipped models.
 """
