@@ -272,7 +272,9 @@ def finetune(config: FinetuneConfig, runs: Path = Path('runs')) -> Path:
             bar.update(sum(moved))
             if memory.count >= config.learning_starts and not warmed:
                 warmed = True
-                heads = torch.optim.Adam(network.value.parameters(), lr=1e-3)
+                # The state-value head of each network (of each member of an ensemble).
+                values = [member.value for member in getattr(network, 'members', [network])]
+                heads = torch.optim.Adam([p for v in values for p in v.parameters()], lr=1e-3)
                 for _ in tqdm(range(config.value_warmup), desc='value warm-up', leave=False):
                     loss = update(network, target, heads, config, memory, None, rng, False)
                 target.load_state_dict(network.state_dict())

@@ -7,7 +7,9 @@ import numpy as np
 from ccpp_learning.dagger import save_labels
 from ccpp_learning.scale_dagger import label_round, round_episodes, ScaleConfig
 from ccpp_learning.scale_rl import FINISH_EARLY, main
-from ccpp_planner.dqn.policy_file import load_policy
+from ccpp_planner.dqn.networks import make_network
+from ccpp_planner.dqn.observation import MultiScaleObservation
+from ccpp_planner.dqn.policy_file import export_policy, load_policy
 from ccpp_planner.game.coverage_game import CoverageGames
 from ccpp_planner.game.grid import DOWN, LEFT, RIGHT, UP
 
@@ -35,3 +37,14 @@ def test_a_run_from_the_shipped_v3_logs_its_evaluations_and_exports_a_loadable_p
     assert len(steps) == 2 and 400 <= steps[0] < steps[1]
     _, loaded, sidecar = load_policy(tmp_path / 'tiny' / 'policy.pt')
     assert loaded.version == 3 and sidecar['trained_by'] == 'ccpp-finetune-scale'
+
+
+def test_an_ensemble_is_fine_tuned_whole_and_exported_as_one(tmp_path):
+    spec = MultiScaleObservation().spec
+    start = export_policy(make_network(spec, 2), spec, tmp_path / 'two.pt')
+    assert main(['--run-name', 'pair', '--runs', str(tmp_path), '--init', str(start),
+                 '--sides', '12', '--games', '4', '--total-steps', '600',
+                 '--learning-starts', '200', '--value-warmup', '5', '--eval-every', '300',
+                 '--eval-maps', 'garden:1:21:12']) == 0
+    _, _, sidecar = load_policy(tmp_path / 'pair' / 'policy.pt')
+    assert sidecar['members'] == 2 and sidecar['trained_by'] == 'ccpp-finetune-scale'
