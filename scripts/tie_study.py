@@ -1,6 +1,6 @@
 """Can the network learn what warnsdorff-ties knows? The study behind docs/benchmark.md §1b.
 
-Seven commands, each printing the figures the docs quote (all on training or held-out seed 21
+Eight commands, each printing the figures the docs quote (all on training or held-out seed 21
 maps, never the benchmark's seeds 11 and 7):
 
     python scripts/tie_study.py dagger-round FAMILIES GAMES ROUND OUT.npz [--driver POLICY.pt]
@@ -50,13 +50,13 @@ from ccpp_learning.tie_cem import family_specs
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.observation import MultiScaleObservation
 from ccpp_planner.dqn.policy_file import export_policy, policy_members, policy_weights
-from ccpp_planner.game.coverage_game import reachable_cells
+from ccpp_planner.game.coverage_game import CoverageGames, reachable_cells
 from ccpp_planner.game.grid import ACTION_STEPS, FREE, OBSTACLE, UNKNOWN, VISITED
 from ccpp_planner.game.maps import parse_map_spec
 from ccpp_planner.game.search import action_towards
 from ccpp_planner.policies.base import Policy
 from ccpp_planner.policies.dqn import MODEL_SET, model_set
-from ccpp_planner.policies.play import play_episode
+from ccpp_planner.policies.play import play_episode, play_games, play_out
 from ccpp_planner.policies.registry import make_policy
 from ccpp_planner.policies.rollout import WarnsdorffTiesPlanner
 
@@ -483,6 +483,85 @@ def tour_teacher(args) -> None:
                       'seconds_a_label': round(float(np.mean(labels[:, 3])), 2)}))
 
 
+# --- what the student's departures from its teacher cost -----------------------------------
+
+def moves_to_finish(episode, known, robot, left: int, first_moves: List[int],
+                    teacher: str) -> np.ndarray:
+    """Return the moves the teacher needs to finish the true map after each of `first_moves`."""
+    rows, cols = episode.obstacles.shape
+    games = CoverageGames(len(first_moves), rows, cols)
+    for game in range(len(first_moves)):
+        games.reset_game(game, episode.obstacles, robot, left, known)
+    games.step(np.array(first_moves))
+    players = []
+    for game, action in enumerate(first_moves):
+        player = make_policy(teacher)
+        player.reset(games.known[game], (int(games.robot[game, 0]), int(games.robot[game, 1])),
+                     int(games.budget_left[game]))
+        player.moved(action)  # heading and plans as if it had made that move itself
+        players.append(player)
+    play_out(games, players)
+    if not games.complete.all():
+        raise RuntimeError(f'{episode.map_id}: the teacher did not finish within the budget')
+    return games.moves.copy()
+
+
+def departures_game(job) -> dict:
+    """Play one game with the driver; the regret of each move where the teacher would differ."""
+    driver_file, teacher_name, episode = job
+    torch.set_num_threads(1)
+    rows, cols = episode.obstacles.shape
+    game = CoverageGames(1, rows, cols)
+    game.reset_game(0, episode.obstacles, episode.start, episode.budget)
+    start = (int(game.robot[0, 0]), int(game.robot[0, 1]))
+    driver = make_policy('dqn+safety', model=Path(driver_file)) if driver_file else \
+        make_policy('dqn+safety')
+    teacher = make_policy(teacher_name)
+    driver.reset(game.known[0], start, episode.budget)
+    teacher.reset(game.known[0], start, episode.budget)
+    regrets: List[int] = []
+
+    def decide(live: np.ndarray) -> np.ndarray:
+        known, left = game.known[0].copy(), int(game.budget_left[0])
+        robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
+        action, own = driver.act(known, robot, left), teacher.act(known, robot, left)
+        if action != own:
+            teacher.moved(action)  # it follows the robot, as in the DAgger labels
+            after = moves_to_finish(episode, known, robot, left, [action, own], teacher_name)
+            regrets.append(int(after[0] - after[1]))
+        return np.array([action])
+    play_games(game, decide)
+    alone = play_episode(make_policy(teacher_name), episode)
+    return {'moves': int(game.moves[0]), 'teacher_moves': alone.moves,
+            'cells': alone.reachable - 1, 'regrets': regrets}
+
+
+def departures(args) -> None:
+    episodes = list(parse_map_spec(args.maps))
+    with ProcessPoolExecutor(args.jobs) as pool:
+        games = list(pool.map(departures_game,
+                              [(args.driver, args.teacher, e) for e in episodes]))
+    regret = np.array([r for g in games for r in g['regrets']])
+    moves = np.array([g['moves'] for g in games])
+    gap = moves - np.array([g['teacher_moves'] for g in games])
+    summed = np.array([sum(g['regrets']) for g in games])
+    cells = np.array([g['cells'] for g in games])
+    print(json.dumps({
+        'maps': args.maps, 'teacher': args.teacher,
+        'student_moves_per_cell': round(float(np.mean(moves / cells)), 4),
+        'teacher_moves_per_cell': round(float(np.mean((moves - gap) / cells)), 4),
+        'departures_per_game': round(len(regret) / len(games), 1),
+        'share_of_moves': round(len(regret) / int(moves.sum()), 4),
+        'regret_below_zero': round(float(np.mean(regret < 0)), 3),
+        'regret_zero': round(float(np.mean(regret == 0)), 3),
+        'regret_above_zero': round(float(np.mean(regret > 0)), 3),
+        'regret_quantiles_5_25_50_75_95': np.percentile(regret, [5, 25, 50, 75, 95]).tolist(),
+        'moves_lost_per_game': round(float(regret[regret > 0].sum()) / len(games), 1),
+        'moves_saved_per_game': round(float(-regret[regret < 0].sum()) / len(games), 1),
+        'student_less_teacher_moves_per_game': round(float(gap.mean()), 2),
+        'summed_regret_per_game': round(float(summed.mean()), 2)}))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--jobs', type=int, default=2)
@@ -538,6 +617,11 @@ def main() -> None:
     c.add_argument('--every', type=int, default=40)
     c.add_argument('--seconds', type=float, default=1.0)
     c.set_defaults(run=tour_teacher)
+    c = commands.add_parser('departures')
+    c.add_argument('maps', help="a --maps spec, as ccpp-bench's")
+    c.add_argument('--driver', default='', help='a policy file (default: the shipped set)')
+    c.add_argument('--teacher', default='warnsdorff-learned', help='a registered planner')
+    c.set_defaults(run=departures)
     args = parser.parse_args()
     args.run(args)
 
