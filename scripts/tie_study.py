@@ -1,6 +1,6 @@
 """Can the network learn what warnsdorff-ties knows? The study behind docs/benchmark.md §1b.
 
-Eight commands, each printing the figures the docs quote (all on training or held-out seed 21
+Nine commands, each printing the figures the docs quote (all on training or held-out seed 21
 maps, never the benchmark's seeds 11 and 7):
 
     python scripts/tie_study.py dagger-round FAMILIES GAMES ROUND OUT.npz [--driver POLICY.pt]
@@ -53,7 +53,7 @@ from ccpp_planner.dqn.policy_file import export_policy, policy_members, policy_w
 from ccpp_planner.game.coverage_game import CoverageGames, reachable_cells
 from ccpp_planner.game.grid import ACTION_STEPS, FREE, OBSTACLE, UNKNOWN, VISITED
 from ccpp_planner.game.maps import parse_map_spec
-from ccpp_planner.game.search import action_towards
+from ccpp_planner.game.search import action_towards, blocked_moves
 from ccpp_planner.policies.base import Policy
 from ccpp_planner.policies.dqn import MODEL_SET, model_set
 from ccpp_planner.policies.play import play_episode, play_games, play_out
@@ -88,6 +88,11 @@ def fine_tune_and_score(args) -> None:
     network = shipped_v3()
     parts = [load_labels(Path(p)) for p in args.labels.split(',')]
     labels = tuple(np.concatenate([part[i] for part in parts]) for i in range(3))
+    if args.sample:
+        chosen = np.random.default_rng(5).choice(len(labels[2]), args.sample, replace=False)
+        labels = tuple(array[chosen] for array in labels)
+    extra = [load_labels(Path(p)) for p in args.extra.split(',') if p] * args.repeat
+    labels = tuple(np.concatenate([labels[i]] + [part[i] for part in extra]) for i in range(3))
     losses = fine_tune(network, labels, args.epochs, args.lr, 0.2, seed=7)
     print(f'{args.name}: {len(labels[2])} labels, epoch losses {np.round(losses, 4).tolist()}')
     out = Path(args.out_dir)
@@ -101,7 +106,7 @@ def fine_tune_and_score(args) -> None:
                            for e in episodes])['coverage_mean']
         line = [f'{spec}: dqn+safety {summarise(mine)["moves_per_cell_at_full"]:.4f}, '
                 f'alone {100 * alone:.1f} %']
-        for reference in args.references.split(','):
+        for reference in [r for r in args.references.split(',') if r]:
             theirs = [play_episode(make_policy(reference), e) for e in episodes]
             versus = sign_test(mine, theirs)
             line.append(f'{reference} {summarise(theirs)["moves_per_cell_at_full"]:.4f} '
@@ -536,6 +541,65 @@ def departures_game(job) -> dict:
             'cells': alone.reachable - 1, 'regrets': regrets}
 
 
+def regret_share(job) -> tuple:
+    """Label the departures of the driver from the teacher in `episodes` (regret_labels)."""
+    driver_file, teacher_name, episodes = job
+    torch.set_num_threads(1)
+    observation = MultiScaleObservation()
+    kept: List[tuple] = []
+    for episode in episodes:
+        rows, cols = episode.obstacles.shape
+        game = CoverageGames(1, rows, cols)
+        game.reset_game(0, episode.obstacles, episode.start, episode.budget)
+        start = (int(game.robot[0, 0]), int(game.robot[0, 1]))
+        driver = make_policy('dqn+safety', model=Path(driver_file)) if driver_file else \
+            make_policy('dqn+safety')
+        teacher = make_policy(teacher_name)
+        driver.reset(game.known[0], start, episode.budget)
+        teacher.reset(game.known[0], start, episode.budget)
+        observation.reset([0])
+
+        def decide(live: np.ndarray, episode=episode, game=game, driver=driver,
+                   teacher=teacher) -> np.ndarray:
+            known, left = game.known[0].copy(), int(game.budget_left[0])
+            robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
+            planes, features = observation.build(known[None], game.robot[:1].copy(),
+                                                 np.array([left]))
+            action, own = driver.act(known, robot, left), teacher.act(known, robot, left)
+            if action != own:
+                teacher.moved(action)
+                after = moves_to_finish(episode, known, robot, left, [action, own],
+                                        teacher_name)
+                worse = np.where(blocked_moves(known, robot), np.nan, -1e4).astype(np.float32)
+                regret = worse.copy()
+                regret[[action, own]] = -after  # the fewer moves to finish, the better
+                imitate = np.where(np.isnan(worse), np.nan, 0.0).astype(np.float32)
+                imitate[own] = 1.0
+                kept.append((planes[0], features[0], regret, imitate, int(after[0] - after[1])))
+            return np.array([action])
+        play_games(game, decide)
+    return tuple(np.stack([k[i] for k in kept]) for i in range(5)) if kept else ()
+
+
+def regret_labels(args) -> None:
+    episodes = round_episodes(ScaleConfig(games=args.games, families=args.families), args.round)
+    shares = [episodes[j::40] for j in range(40) if episodes[j::40]]
+    start, parts = time.time(), []
+    with ProcessPoolExecutor(args.jobs) as pool:
+        for part in pool.map(regret_share, [(args.driver, args.teacher, s) for s in shares]):
+            if part:
+                parts.append(part)
+    planes, features, regret, imitate, regrets = (np.concatenate([p[i] for p in parts])
+                                                  for i in range(5))
+    save_labels(Path(args.out + '-regret.npz'), (planes, features, regret))
+    save_labels(Path(args.out + '-teacher.npz'), (planes, features, imitate))
+    print(json.dumps({'families': args.families, 'games': len(episodes), 'round': args.round,
+                      'departures': len(regrets), 'seconds': round(time.time() - start),
+                      'regret_below_zero': round(float(np.mean(regrets < 0)), 3),
+                      'regret_zero': round(float(np.mean(regrets == 0)), 3),
+                      'regret_above_zero': round(float(np.mean(regrets > 0)), 3)}))
+
+
 def departures(args) -> None:
     episodes = list(parse_map_spec(args.maps))
     with ProcessPoolExecutor(args.jobs) as pool:
@@ -582,6 +646,9 @@ def main() -> None:
     c.add_argument('--epochs', type=int, default=4)
     c.add_argument('--out-dir', default='runs/tie-study')
     c.add_argument('--references', default='warnsdorff-bt,warnsdorff-ties')
+    c.add_argument('--sample', type=int, default=0, help='fine-tune on this many of LABELS')
+    c.add_argument('--extra', default='', help='more labels (.npz,...), not sampled')
+    c.add_argument('--repeat', type=int, default=1, help='times the extra labels are repeated')
     c.set_defaults(run=fine_tune_and_score)
     c = commands.add_parser('record')
     c.add_argument('families')
@@ -617,6 +684,14 @@ def main() -> None:
     c.add_argument('--every', type=int, default=40)
     c.add_argument('--seconds', type=float, default=1.0)
     c.set_defaults(run=tour_teacher)
+    c = commands.add_parser('regret-labels')
+    c.add_argument('families')
+    c.add_argument('games', type=int)
+    c.add_argument('round', type=int)
+    c.add_argument('out', help='prefix of the two label files')
+    c.add_argument('--driver', default='', help='a policy file (default: the shipped set)')
+    c.add_argument('--teacher', default='warnsdorff-learned', help='a registered planner')
+    c.set_defaults(run=regret_labels)
     c = commands.add_parser('departures')
     c.add_argument('maps', help="a --maps spec, as ccpp-bench's")
     c.add_argument('--driver', default='', help='a policy file (default: the shipped set)')
