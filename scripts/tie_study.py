@@ -511,10 +511,8 @@ def moves_to_finish(episode, known, robot, left: int, first_moves: List[int],
     return games.moves.copy()
 
 
-def departures_game(job) -> dict:
-    """Play one game with the driver; the regret of each move where the teacher would differ."""
-    driver_file, teacher_name, episode = job
-    torch.set_num_threads(1)
+def departure_game(driver_file: str, teacher_name: str, episode):
+    """Return a game of `episode` at its start, its driver (dqn+safety) and the teacher."""
     rows, cols = episode.obstacles.shape
     game = CoverageGames(1, rows, cols)
     game.reset_game(0, episode.obstacles, episode.start, episode.budget)
@@ -524,6 +522,14 @@ def departures_game(job) -> dict:
     teacher = make_policy(teacher_name)
     driver.reset(game.known[0], start, episode.budget)
     teacher.reset(game.known[0], start, episode.budget)
+    return game, driver, teacher
+
+
+def departures_game(job) -> dict:
+    """Play one game with the driver; the regret of each move where the teacher would differ."""
+    driver_file, teacher_name, episode = job
+    torch.set_num_threads(1)
+    game, driver, teacher = departure_game(driver_file, teacher_name, episode)
     regrets: List[int] = []
 
     def decide(live: np.ndarray) -> np.ndarray:
@@ -548,15 +554,7 @@ def regret_share(job) -> tuple:
     observation = MultiScaleObservation()
     kept: List[tuple] = []
     for episode in episodes:
-        rows, cols = episode.obstacles.shape
-        game = CoverageGames(1, rows, cols)
-        game.reset_game(0, episode.obstacles, episode.start, episode.budget)
-        start = (int(game.robot[0, 0]), int(game.robot[0, 1]))
-        driver = make_policy('dqn+safety', model=Path(driver_file)) if driver_file else \
-            make_policy('dqn+safety')
-        teacher = make_policy(teacher_name)
-        driver.reset(game.known[0], start, episode.budget)
-        teacher.reset(game.known[0], start, episode.budget)
+        game, driver, teacher = departure_game(driver_file, teacher_name, episode)
         observation.reset([0])
 
         def decide(live: np.ndarray, episode=episode, game=game, driver=driver,
