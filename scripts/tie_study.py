@@ -1,7 +1,7 @@
 """Can the network learn what warnsdorff-ties knows? The study behind docs/benchmark.md §1b.
 
-Nine commands, each printing the figures the docs quote (all on training or held-out seed 21
-maps, never the benchmark's seeds 11 and 7):
+Nine commands, each printing the figures the docs quote (all on training maps or the tuning seeds
+21 and 22, never the benchmark's seeds 11 and 7):
 
     python scripts/tie_study.py dagger-round FAMILIES GAMES ROUND OUT.npz [--driver POLICY.pt]
         one DAgger round: the driver (dqn+safety, 5 % noise) plays ccpp-train-scale's games of
@@ -36,7 +36,7 @@ from concurrent.futures import ProcessPoolExecutor
 import json
 from pathlib import Path
 import time
-from typing import List
+from typing import Callable, List, Optional, Tuple
 
 import numpy as np
 import torch
@@ -511,8 +511,15 @@ def moves_to_finish(episode, known, robot, left: int, first_moves: List[int],
     return games.moves.copy()
 
 
-def departure_game(driver_file: str, teacher_name: str, episode):
-    """Return a game of `episode` at its start, its driver (dqn+safety) and the teacher."""
+def play_departures(driver_file: str, teacher_name: str, episode,
+                    each_state: Optional[Callable] = None) -> Tuple[int, List[tuple]]:
+    """Play `episode` with dqn+safety of `driver_file` (empty: the shipped set) beside the teacher.
+
+    Return the driver's moves and, for each move where the teacher would have made another,
+    (what `each_state(game)` gave at that state, the known map, the robot's cell, the driver's
+    move, the teacher's move, the teacher's moves to finish after each of the two).
+    `each_state` is called at every state (an observation keeps its heading that way).
+    """
     rows, cols = episode.obstacles.shape
     game = CoverageGames(1, rows, cols)
     game.reset_game(0, episode.obstacles, episode.start, episode.budget)
@@ -522,29 +529,30 @@ def departure_game(driver_file: str, teacher_name: str, episode):
     teacher = make_policy(teacher_name)
     driver.reset(game.known[0], start, episode.budget)
     teacher.reset(game.known[0], start, episode.budget)
-    return game, driver, teacher
-
-
-def departures_game(job) -> dict:
-    """Play one game with the driver; the regret of each move where the teacher would differ."""
-    driver_file, teacher_name, episode = job
-    torch.set_num_threads(1)
-    game, driver, teacher = departure_game(driver_file, teacher_name, episode)
-    regrets: List[int] = []
+    found: List[tuple] = []
 
     def decide(live: np.ndarray) -> np.ndarray:
+        seen = each_state(game) if each_state is not None else None
         known, left = game.known[0].copy(), int(game.budget_left[0])
         robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
         action, own = driver.act(known, robot, left), teacher.act(known, robot, left)
         if action != own:
             teacher.moved(action)  # it follows the robot, as in the DAgger labels
             after = moves_to_finish(episode, known, robot, left, [action, own], teacher_name)
-            regrets.append(int(after[0] - after[1]))
+            found.append((seen, known, robot, action, own, after))
         return np.array([action])
     play_games(game, decide)
+    return int(game.moves[0]), found
+
+
+def departures_game(job) -> dict:
+    """Play one game with the driver; the regret of each move where the teacher would differ."""
+    driver_file, teacher_name, episode = job
+    torch.set_num_threads(1)
+    moves, found = play_departures(driver_file, teacher_name, episode)
     alone = play_episode(make_policy(teacher_name), episode)
-    return {'moves': int(game.moves[0]), 'teacher_moves': alone.moves,
-            'cells': alone.reachable - 1, 'regrets': regrets}
+    return {'moves': moves, 'teacher_moves': alone.moves, 'cells': alone.reachable - 1,
+            'regrets': [int(after[0] - after[1]) for *_, after in found]}
 
 
 def regret_share(job) -> tuple:
@@ -552,30 +560,21 @@ def regret_share(job) -> tuple:
     driver_file, teacher_name, episodes = job
     torch.set_num_threads(1)
     observation = MultiScaleObservation()
+
+    def observe(game):
+        return observation.build(game.known[:1], game.robot[:1].copy(),
+                                 np.array([int(game.budget_left[0])]))
     kept: List[tuple] = []
     for episode in episodes:
-        game, driver, teacher = departure_game(driver_file, teacher_name, episode)
         observation.reset([0])
-
-        def decide(live: np.ndarray, episode=episode, game=game, driver=driver,
-                   teacher=teacher) -> np.ndarray:
-            known, left = game.known[0].copy(), int(game.budget_left[0])
-            robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
-            planes, features = observation.build(known[None], game.robot[:1].copy(),
-                                                 np.array([left]))
-            action, own = driver.act(known, robot, left), teacher.act(known, robot, left)
-            if action != own:
-                teacher.moved(action)
-                after = moves_to_finish(episode, known, robot, left, [action, own],
-                                        teacher_name)
-                worse = np.where(blocked_moves(known, robot), np.nan, -1e4).astype(np.float32)
-                regret = worse.copy()
-                regret[[action, own]] = -after  # the fewer moves to finish, the better
-                imitate = np.where(np.isnan(worse), np.nan, 0.0).astype(np.float32)
-                imitate[own] = 1.0
-                kept.append((planes[0], features[0], regret, imitate, int(after[0] - after[1])))
-            return np.array([action])
-        play_games(game, decide)
+        _, found = play_departures(driver_file, teacher_name, episode, observe)
+        for (planes, features), known, robot, action, own, after in found:
+            worse = np.where(blocked_moves(known, robot), np.nan, -1e4).astype(np.float32)
+            regret = worse.copy()
+            regret[[action, own]] = -after  # the fewer moves to finish, the better
+            imitate = np.where(np.isnan(worse), np.nan, 0.0).astype(np.float32)
+            imitate[own] = 1.0
+            kept.append((planes[0], features[0], regret, imitate, int(after[0] - after[1])))
     return tuple(np.stack([k[i] for k in kept]) for i in range(5)) if kept else ()
 
 
@@ -605,13 +604,14 @@ def departures(args) -> None:
                               [(args.driver, args.teacher, e) for e in episodes]))
     regret = np.array([r for g in games for r in g['regrets']])
     moves = np.array([g['moves'] for g in games])
-    gap = moves - np.array([g['teacher_moves'] for g in games])
+    teacher = np.array([g['teacher_moves'] for g in games])
+    gap = moves - teacher
     summed = np.array([sum(g['regrets']) for g in games])
     cells = np.array([g['cells'] for g in games])
     print(json.dumps({
         'maps': args.maps, 'teacher': args.teacher,
         'student_moves_per_cell': round(float(np.mean(moves / cells)), 4),
-        'teacher_moves_per_cell': round(float(np.mean((moves - gap) / cells)), 4),
+        'teacher_moves_per_cell': round(float(np.mean(teacher / cells)), 4),
         'departures_per_game': round(len(regret) / len(games), 1),
         'share_of_moves': round(len(regret) / int(moves.sum()), 4),
         'regret_below_zero': round(float(np.mean(regret < 0)), 3),
