@@ -36,7 +36,7 @@ from concurrent.futures import ProcessPoolExecutor
 import json
 from pathlib import Path
 import time
-from typing import Callable, List, Optional, Tuple
+from typing import List
 
 import numpy as np
 import torch
@@ -45,18 +45,19 @@ from ccpp_learning.bench import for_episode, make_bench_policy
 from ccpp_learning.dagger import fine_tune, load_labels, save_labels, set_margin_loss
 from ccpp_learning.evaluation import sign_test, summarise
 from ccpp_learning.offline import grid_distances, route, solve_open_path
+from ccpp_learning.regret import departure_labels, play_departures, shares_of
 from ccpp_learning.scale_dagger import label_round, round_episodes, ScaleConfig
 from ccpp_learning.tie_cem import family_specs
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.observation import MultiScaleObservation
 from ccpp_planner.dqn.policy_file import export_policy, policy_members, policy_weights
-from ccpp_planner.game.coverage_game import CoverageGames, reachable_cells
+from ccpp_planner.game.coverage_game import reachable_cells
 from ccpp_planner.game.grid import ACTION_STEPS, FREE, OBSTACLE, UNKNOWN, VISITED
 from ccpp_planner.game.maps import parse_map_spec
-from ccpp_planner.game.search import action_towards, blocked_moves
+from ccpp_planner.game.search import action_towards
 from ccpp_planner.policies.base import Policy
 from ccpp_planner.policies.dqn import MODEL_SET, model_set
-from ccpp_planner.policies.play import play_episode, play_games, play_out
+from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import make_policy
 from ccpp_planner.policies.rollout import WarnsdorffTiesPlanner
 
@@ -488,68 +489,13 @@ def tour_teacher(args) -> None:
                       'seconds_a_label': round(float(np.mean(labels[:, 3])), 2)}))
 
 
-# --- what the student's departures from its teacher cost -----------------------------------
-
-def moves_to_finish(episode, known, robot, left: int, first_moves: List[int],
-                    teacher: str) -> np.ndarray:
-    """Return the moves the teacher needs to finish the true map after each of `first_moves`."""
-    rows, cols = episode.obstacles.shape
-    games = CoverageGames(len(first_moves), rows, cols)
-    for game in range(len(first_moves)):
-        games.reset_game(game, episode.obstacles, robot, left, known)
-    games.step(np.array(first_moves))
-    players = []
-    for game, action in enumerate(first_moves):
-        player = make_policy(teacher)
-        player.reset(games.known[game], (int(games.robot[game, 0]), int(games.robot[game, 1])),
-                     int(games.budget_left[game]))
-        player.moved(action)  # heading and plans as if it had made that move itself
-        players.append(player)
-    play_out(games, players)
-    if not games.complete.all():
-        raise RuntimeError(f'{episode.map_id}: the teacher did not finish within the budget')
-    return games.moves.copy()
-
-
-def play_departures(driver_file: str, teacher_name: str, episode,
-                    each_state: Optional[Callable] = None) -> Tuple[int, List[tuple]]:
-    """Play `episode` with dqn+safety of `driver_file` (empty: the shipped set) beside the teacher.
-
-    Return the driver's moves and, for each move where the teacher would have made another,
-    (what `each_state(game)` gave at that state, the known map, the robot's cell, the driver's
-    move, the teacher's move, the teacher's moves to finish after each of the two).
-    `each_state` is called at every state (an observation keeps its heading that way).
-    """
-    rows, cols = episode.obstacles.shape
-    game = CoverageGames(1, rows, cols)
-    game.reset_game(0, episode.obstacles, episode.start, episode.budget)
-    start = (int(game.robot[0, 0]), int(game.robot[0, 1]))
-    driver = make_policy('dqn+safety', model=Path(driver_file)) if driver_file else \
-        make_policy('dqn+safety')
-    teacher = make_policy(teacher_name)
-    driver.reset(game.known[0], start, episode.budget)
-    teacher.reset(game.known[0], start, episode.budget)
-    found: List[tuple] = []
-
-    def decide(live: np.ndarray) -> np.ndarray:
-        seen = each_state(game) if each_state is not None else None
-        known, left = game.known[0].copy(), int(game.budget_left[0])
-        robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
-        action, own = driver.act(known, robot, left), teacher.act(known, robot, left)
-        if action != own:
-            teacher.moved(action)  # it follows the robot, as in the DAgger labels
-            after = moves_to_finish(episode, known, robot, left, [action, own], teacher_name)
-            found.append((seen, known, robot, action, own, after))
-        return np.array([action])
-    play_games(game, decide)
-    return int(game.moves[0]), found
-
+# --- what the student's departures from its teacher cost (ccpp_learning.regret) -----------
 
 def departures_game(job) -> dict:
     """Play one game with the driver; the regret of each move where the teacher would differ."""
     driver_file, teacher_name, episode = job
     torch.set_num_threads(1)
-    moves, found = play_departures(driver_file, teacher_name, episode)
+    moves, found = play_departures(driver_file, lambda: make_policy(teacher_name), episode)
     alone = play_episode(make_policy(teacher_name), episode)
     return {'moves': moves, 'teacher_moves': alone.moves, 'cells': alone.reachable - 1,
             'regrets': [int(after[0] - after[1]) for *_, after in found]}
@@ -558,29 +504,12 @@ def departures_game(job) -> dict:
 def regret_share(job) -> tuple:
     """Label the departures of the driver from the teacher in `episodes` (regret_labels)."""
     driver_file, teacher_name, episodes = job
-    torch.set_num_threads(1)
-    observation = MultiScaleObservation()
-
-    def observe(game):
-        return observation.build(game.known[:1], game.robot[:1].copy(),
-                                 np.array([int(game.budget_left[0])]))
-    kept: List[tuple] = []
-    for episode in episodes:
-        observation.reset([0])
-        _, found = play_departures(driver_file, teacher_name, episode, observe)
-        for (planes, features), known, robot, action, own, after in found:
-            worse = np.where(blocked_moves(known, robot), np.nan, -1e4).astype(np.float32)
-            regret = worse.copy()
-            regret[[action, own]] = -after  # the fewer moves to finish, the better
-            imitate = np.where(np.isnan(worse), np.nan, 0.0).astype(np.float32)
-            imitate[own] = 1.0
-            kept.append((planes[0], features[0], regret, imitate, int(after[0] - after[1])))
-    return tuple(np.stack([k[i] for k in kept]) for i in range(5)) if kept else ()
+    return departure_labels(driver_file, teacher_name, episodes) or ()
 
 
 def regret_labels(args) -> None:
     episodes = round_episodes(ScaleConfig(games=args.games, families=args.families), args.round)
-    shares = [episodes[j::40] for j in range(40) if episodes[j::40]]
+    shares = shares_of(episodes)
     start, parts = time.time(), []
     with ProcessPoolExecutor(args.jobs) as pool:
         for part in pool.map(regret_share, [(args.driver, args.teacher, s) for s in shares]):

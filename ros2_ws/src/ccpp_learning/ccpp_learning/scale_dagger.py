@@ -11,6 +11,15 @@ move and settles only its ties that way; a registered planner's name labels its 
 labels of all rounds are kept and the network is trained on them with DQfD's large-margin loss
 against the set of best moves (ccpp_learning.dagger).
 
+With `--regret-games 600,360`, regret rounds follow (ccpp_learning.regret, AggreVaTe at the
+student's departures): in each, the latest network drives `regret_families`' games of round 40
+up; wherever its move differs from the teacher's, the teacher plays on from both moves on the
+true map, and the move that finishes sooner is the label. Each regret round fine-tunes the
+network of DAgger round `regret_start` afresh on a sample of its DAgger labels and every regret
+round's departures so far; it saves regret-K.npz (shares in regret-K-shares/ while it labels,
+so an interrupted round resumes after its last share), regret-network-K.pt and
+regret-policy-K.pt, and appends to regret_rounds.csv. policy.pt is the last regret round.
+
 Maps of each round are fresh draws of the families in `--families` (seeds from 1000 up, never
 the benchmark's held-out seeds 7 and 11). Each round saves labels-K.npz and network-K.pt and
 appends a line to rounds.csv with a held-out evaluation (garden 32 x 32, seed 500) and the
@@ -20,7 +29,7 @@ resumes after its last finished round and the best round is exported as policy.p
 """
 
 import csv
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 import re
 import sys
@@ -34,6 +43,7 @@ from tqdm import tqdm
 
 from ccpp_learning.dagger import agreement, fine_tune, Labels, load_labels, noisy, save_labels
 from ccpp_learning.fanout import FanOut
+from ccpp_learning.regret import departure_labels, shares_of
 from ccpp_learning.run_files import append_row, parse_config
 from ccpp_learning.teachers import RolloutTeacher, TieBreakTeacher
 from ccpp_planner.dqn.networks import make_network
@@ -80,6 +90,21 @@ class ScaleConfig:
     ensemble: str = ''
     ('Rounds whose networks policy.pt averages (a QEnsemble), as 1,2,3; empty: the best round '
      'alone. A finished run re-exports with the rounds given.')
+    regret_games: str = ''
+    ('Games of each regret round after the DAgger rounds, as 600,360 (empty: none). The network '
+     "drives; at each of its departures from the teacher's move the teacher plays on from both "
+     'moves on the true map and the one that finishes sooner is the label '
+     "(ccpp_learning.regret). policy.pt is then the last regret round's network.")
+    regret_families: str = 'garden:32,rooms:40,field:48,rooms:32,garden:48,field:32'
+    'KIND:SIZE list of the families of the regret rounds (their games: round 40 up).'
+    regret_start: int = -1
+    ('The DAgger round whose network every regret round fine-tunes afresh (-1: the best round, '
+     'as policy.pt would be without regret rounds).')
+    regret_sample: int = 120000
+    'DAgger labels of rounds up to regret_start kept beside the departures (a random sample).'
+    regret_repeat: int = 2
+    "Times each regret round's departures are repeated among the labels."
+    regret_epochs: int = 3
 
 
 def round_episodes(config: ScaleConfig, round_index: int) -> List[Episode]:
@@ -207,6 +232,9 @@ def evaluate(model: Path, episodes: Sequence[Episode]) -> Tuple[float, float, fl
 
 def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
     """Run (or resume) the rounds; return the exported best policy."""
+    if regret_rounds(config) and 'privileged' in config.teacher:
+        raise SystemExit(f'--regret-games: the teacher plays on from both moves, so it must be a '
+                         f'registered planner, not {config.teacher}')
     run_dir = runs / config.run_name
     run_dir.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(config.seed)
@@ -254,7 +282,137 @@ def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
                'unseen_agreement': round(unseen, 4)}
         append_row(log_path, row)
         tqdm.write(str(row))
+    if regret_rounds(config):
+        return train_regret(config, run_dir, held_out, labels)
     return export_best(run_dir, spec, config.ensemble)
+
+
+REGRET_ROUND_ZERO = 40
+'Regret round K plays the games of round 40 + K: seeds no DAgger round of a run shares.'
+
+
+def regret_rounds(config: ScaleConfig) -> List[int]:
+    """Return the games of each regret round `config` asks for."""
+    return [int(part) for part in config.regret_games.split(',') if part.strip()]
+
+
+def regret_episodes(config: ScaleConfig, index: int) -> List[Episode]:
+    """Return the games of regret round `index`."""
+    games = regret_rounds(config)[index]
+    return round_episodes(replace(config, games=games, families=config.regret_families),
+                          REGRET_ROUND_ZERO + index)
+
+
+def best_round(run_dir: Path) -> int:
+    """Return the DAgger round export_best would export alone."""
+    with open(run_dir / 'rounds.csv') as stream:
+        rows = list(csv.DictReader(stream))
+    return int(min(rows, key=_rank)['round'])
+
+
+def _rank(row):
+    moves = float(row['eval_moves_per_cell'])
+    return (-float(row['eval_safe_coverage']), moves if moves == moves else float('inf'))
+
+
+def label_departures(config: ScaleConfig, run_dir: Path, index: int, driver: Path) -> Labels:
+    """Label regret round `index`'s departures of `driver`; return and save regret-K.npz.
+
+    Each share's labels are kept in regret-K-shares/ as it finishes, so an interrupted round
+    labels only the shares it lacks. The shares are fixed (ccpp_learning.regret.SHARES), so the
+    labels are the same for any --jobs.
+    """
+    path = run_dir / f'regret-{index}.npz'
+    if path.is_file():
+        return load_labels(path)
+    parts_dir = run_dir / f'regret-{index}-shares'
+    parts_dir.mkdir(exist_ok=True)
+    shares = shares_of(regret_episodes(config, index))
+    todo = [j for j in range(len(shares)) if not (parts_dir / f'{j:02d}.npz').is_file()]
+    fanout = FanOut(config.jobs, config.ray or None)
+    try:
+        getters = fanout.submit_all(departure_labels, [
+            (str(driver), config.teacher, shares[j], config.tie_rule) for j in todo])
+        for j, get in tqdm(zip(todo, getters), desc=f'regret round {index}', total=len(shares),
+                           initial=len(shares) - len(todo), unit='share'):
+            part = get()
+            names = ('planes', 'features', 'scores', 'imitate', 'regrets')
+            with open(parts_dir / f'{j:02d}.npz.tmp', 'wb') as handle:
+                np.savez(handle, **(dict(zip(names, part)) if part else {'empty': True}))
+            (parts_dir / f'{j:02d}.npz.tmp').replace(parts_dir / f'{j:02d}.npz')
+    finally:
+        fanout.close()
+    parts = []
+    for j in range(len(shares)):
+        with np.load(parts_dir / f'{j:02d}.npz') as data:
+            if 'empty' not in data:
+                parts.append((data['planes'], data['features'], data['scores']))
+    labels = tuple(np.concatenate([part[i] for part in parts]) for i in range(3))
+    save_labels(path, labels)  # type: ignore[arg-type]
+    for share in parts_dir.glob('*.npz'):
+        share.unlink()
+    parts_dir.rmdir()
+    return labels  # type: ignore[return-value]
+
+
+def train_regret(config: ScaleConfig, run_dir: Path, held_out: List[Episode],
+                 dagger: List[Labels]) -> Path:
+    """Run (or resume) the regret rounds after the DAgger rounds; export the last as policy.pt.
+
+    `dagger` holds the labels of the DAgger rounds, in order.
+    """
+    spec = MultiScaleObservation().spec
+    start = config.regret_start if config.regret_start >= 0 else best_round(run_dir)
+    if start >= len(dagger):
+        raise SystemExit(f'--regret-start {start}: the run has {len(dagger)} DAgger rounds')
+    pooled = tuple(np.concatenate([part[i] for part in dagger[:start + 1]]) for i in range(3))
+    # The study's seeds (scripts/tie_study.py fine-tune): the sample and the batches.
+    chosen = np.random.default_rng(5).choice(len(pooled[2]),
+                                             min(config.regret_sample, len(pooled[2])),
+                                             replace=False)
+    sample = tuple(array[chosen] for array in pooled)
+    del pooled
+    log_path = run_dir / 'regret_rounds.csv'
+    driver = run_dir / f'policy-{start}.pt'
+    departures: List[Labels] = []
+    last = None
+    rounds = regret_rounds(config)
+    for index in range(len(rounds)):
+        network_path = run_dir / f'regret-network-{index}.pt'
+        exported = run_dir / f'regret-policy-{index}.pt'
+        began = time.time()
+        new = label_departures(config, run_dir, index, driver)
+        departures.append(new)
+        last, driver = exported, exported
+        if network_path.is_file():
+            continue
+        network = make_network(spec)
+        network.load_state_dict(torch.load(run_dir / f'network-{start}.pt'))
+        before = agreement(network, new)
+        labels = tuple(np.concatenate([sample[i]] + [part[i] for part in departures]
+                                      * config.regret_repeat) for i in range(3))
+        losses = fine_tune(network, labels,  # type: ignore[arg-type]
+                           config.regret_epochs, config.learning_rate, config.margin, seed=7)
+        torch.save(network.state_dict(), network_path)
+        export_policy(network, spec, exported,
+                      {'trained_by': 'ccpp-train-scale', 'regret_round': index,
+                       'fine_tunes_round': start, 'config': asdict(config)})
+        moves, alone, safe = evaluate(exported, held_out)
+        row = {'regret_round': index, 'games': rounds[index], 'departures': len(new[2]),
+               'labels': len(labels[2]), 'agreement_before': round(before, 4),
+               'agreement': round(agreement(network, new), 4), 'loss': round(losses[-1], 5),
+               'eval_moves_per_cell': round(moves, 4), 'eval_alone_coverage': round(alone, 4),
+               'eval_safe_coverage': round(safe, 4), 'seconds': round(time.time() - began, 1)}
+        append_row(log_path, row)
+        tqdm.write(str(row))
+    assert last is not None
+    network = make_network(spec)
+    network.load_state_dict(torch.load(run_dir / f'regret-network-{len(rounds) - 1}.pt'))
+    path = export_policy(network, spec, run_dir / 'policy.pt',
+                         {'trained_by': 'ccpp-train-scale', 'regret_round': len(rounds) - 1,
+                          'fine_tunes_round': start, 'config': asdict(config)})
+    print(f'exported {path}: regret round {len(rounds) - 1} (fine-tuned from round {start})')
+    return path
 
 
 def export_best(run_dir: Path, spec, ensemble: str = '') -> Path:
@@ -278,10 +436,7 @@ def export_best(run_dir: Path, spec, ensemble: str = '') -> Path:
         print(f'exported {path}: the mean of rounds {rounds}')
         return path
 
-    def rank(row):
-        moves = float(row['eval_moves_per_cell'])
-        return (-float(row['eval_safe_coverage']), moves if moves == moves else float('inf'))
-    best = min(rows, key=rank)
+    best = min(rows, key=_rank)
     network = make_network(spec)
     network.load_state_dict(torch.load(run_dir / f'network-{best["round"]}.pt'))
     path = export_policy(network, spec, run_dir / 'policy.pt',

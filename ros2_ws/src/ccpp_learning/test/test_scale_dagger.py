@@ -1,13 +1,17 @@
 """ccpp-train-scale: DAgger rounds of the multi-scale network, checkpointed and resumable."""
 
 import csv
+import shutil
 
 import numpy as np
 import pytest
 import torch
 
+from ccpp_learning.dagger import load_labels
+from ccpp_learning.regret import departure_labels, shares_of, WORSE
 from ccpp_learning.run_files import append_row
-from ccpp_learning.scale_dagger import label_round, main, round_episodes, rule_for, ScaleConfig
+from ccpp_learning.scale_dagger import (label_departures, label_round, main, regret_episodes,
+                                        round_episodes, rule_for, ScaleConfig)
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.policy_file import load_policy
 from ccpp_planner.policies.tie_rule import save_rule, warnsdorff_order
@@ -116,3 +120,66 @@ def test_a_log_begun_by_an_older_version_keeps_its_columns_when_a_run_resumes(tm
     with open(log) as stream:
         rows = list(csv.DictReader(stream))
     assert rows == [{'round': '0', 'loss': '0.5'}, {'round': '1', 'loss': '0.25'}]
+
+
+REGRET_RUN = ['--run-name', 'regret', '--games', '2', '--families', 'thesis:10', '--rounds', '1',
+              '--eval-maps', '1', '--epochs', '2', '--teacher', 'warnsdorff-learned',
+              '--regret-families', 'garden:12', '--regret-sample', '100', '--regret-epochs', '1']
+
+
+@pytest.fixture(scope='module')
+def dagger_run(tmp_path_factory):
+    """Return the folder of a run of one DAgger round and no regret round yet."""
+    runs = tmp_path_factory.mktemp('runs')
+    assert main(REGRET_RUN + ['--runs', str(runs)]) == 0
+    return runs / 'regret'
+
+
+def test_regret_rounds_follow_the_dagger_rounds_resume_and_export_the_last(dagger_run, tmp_path):
+    shutil.copytree(dagger_run, tmp_path / 'regret')
+    assert main(REGRET_RUN + ['--runs', str(tmp_path), '--regret-games', '1']) == 0
+    run = tmp_path / 'regret'
+    first = (run / 'regret-0.npz').stat().st_mtime_ns
+    assert main(REGRET_RUN + ['--runs', str(tmp_path), '--regret-games', '1,1']) == 0
+    assert (run / 'regret-0.npz').stat().st_mtime_ns == first  # round 0 was not labelled again
+    with open(run / 'regret_rounds.csv') as stream:
+        rows = list(csv.DictReader(stream))
+    assert [int(row['regret_round']) for row in rows] == [0, 1]
+    assert all(int(row['departures']) > 0 for row in rows)
+    assert int(rows[1]['labels']) == 100 + 2 * (int(rows[0]['departures'])
+                                                + int(rows[1]['departures']))
+    _, spec, sidecar = load_policy(run / 'policy.pt')
+    assert spec.version == 3 and sidecar['regret_round'] == 1 and sidecar['fine_tunes_round'] == 0
+    # Every departure scores two moves, the driver's and the teacher's, by minus the moves to
+    # finish; the other legal moves score alike, below both; blocked moves are not labelled.
+    _, _, scores = load_labels(run / 'regret-0.npz')
+    for row in scores:
+        legal = np.sort(row[~np.isnan(row)])[::-1]
+        assert len(legal) >= 2 and legal[0] < 0
+        assert (legal[2:] == legal[-1]).all() and (legal[2:] <= min(WORSE, legal[1] - 1)).all()
+
+
+def test_an_interrupted_regret_round_labels_only_the_shares_it_lacks(dagger_run, tmp_path):
+    config = ScaleConfig(games=2, families='thesis:10', teacher='warnsdorff-learned',
+                         regret_families='garden:12', regret_games='3')
+    driver = dagger_run / 'policy-0.pt'
+    everything = label_departures(config, tmp_path, 0, driver)
+    first_share = departure_labels(str(driver), 'warnsdorff-learned',
+                                   shares_of(regret_episodes(config, 0))[0])
+    assert first_share is not None and 0 < len(first_share[0]) < len(everything[0])
+    # A run stopped after its first share, which (say) found no departure: the round labels
+    # the rest and keeps what the share held.
+    resumed_dir = tmp_path / 'resumed'
+    (resumed_dir / 'regret-0-shares').mkdir(parents=True)
+    np.savez(resumed_dir / 'regret-0-shares' / '00.npz', empty=True)
+    resumed = label_departures(config, resumed_dir, 0, driver)
+    skipped = len(first_share[0])
+    for kept, full in zip(resumed, everything):
+        assert np.array_equal(kept, full[skipped:], equal_nan=True)
+    assert not (resumed_dir / 'regret-0-shares').exists()
+
+
+def test_regret_rounds_refuse_a_teacher_that_cannot_play_on(tmp_path):
+    with pytest.raises(SystemExit, match='registered planner'):
+        main(['--run-name', 'r', '--teacher', 'privileged-rollout', '--regret-games', '2',
+              '--runs', str(tmp_path)])
