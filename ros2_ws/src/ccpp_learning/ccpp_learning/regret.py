@@ -19,6 +19,7 @@ from typing import Callable, List, Optional, Sequence, Tuple
 import numpy as np
 import torch
 
+from ccpp_learning.teachers import rule_for, teacher_for
 from ccpp_planner.dqn.observation import MultiScaleObservation
 from ccpp_planner.game.coverage_game import CoverageGames
 from ccpp_planner.game.maps import Episode
@@ -109,7 +110,6 @@ def departure_labels(driver_file: str, teacher: str, episodes: Sequence[Episode]
     ones) on the same states. `teacher` names a registered planner, or one per map size, and
     `tie_rule` its rule per family, as ccpp-train-scale's options do (`teacher_for`, `rule_for`).
     """
-    from ccpp_learning.scale_dagger import rule_for, teacher_for  # it imports this module
     torch.set_num_threads(1)
     observation = MultiScaleObservation()
 

@@ -31,7 +31,6 @@ resumes after its last finished round and the best round is exported as policy.p
 import csv
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-import re
 import sys
 import tempfile
 import time
@@ -45,7 +44,7 @@ from ccpp_learning.dagger import agreement, fine_tune, Labels, load_labels, nois
 from ccpp_learning.fanout import FanOut
 from ccpp_learning.regret import departure_labels, shares_of
 from ccpp_learning.run_files import append_row, parse_config
-from ccpp_learning.teachers import RolloutTeacher, TieBreakTeacher
+from ccpp_learning.teachers import RolloutTeacher, rule_for, teacher_for, TieBreakTeacher
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.observation import MultiScaleObservation
 from ccpp_planner.dqn.policy_file import export_policy
@@ -116,34 +115,6 @@ def round_episodes(config: ScaleConfig, round_index: int) -> List[Episode]:
         seed = 1000 + 100 * round_index + number
         episodes.extend(parse_map_spec(f'{kind}:{per_family}:{seed}:{size}'))
     return episodes[:config.games] if len(episodes) > config.games else episodes
-
-
-def teacher_for(spec: str, shape: Sequence[int]) -> str:
-    """Return the teacher `spec` names for a map of `shape` ('NAME@SIDE,...,NAME')."""
-    choices = [part.strip() for part in spec.split(',') if part.strip()]
-    for choice in choices:
-        name, _, side = choice.partition('@')
-        if not side or max(shape) <= int(side):
-            return name
-    return choices[-1].partition('@')[0]
-
-
-def rule_for(spec: str, map_id: str) -> str:
-    """Return the rule file `spec` names for the map `map_id` ('KIND=FILE,...,FILE' or 'FILE').
-
-    The teacher may know what the robot does not, the family of the map among them: the
-    student has to tell a room from a garden by what it sees.
-    """
-    files = [part.strip() for part in spec.split(',') if part.strip()]
-    rest = [part for part in files if '=' not in part]
-    if len(rest) > 1 or any(not part.partition('=')[2] for part in files if '=' in part):
-        raise ValueError(f'tie rule {spec!r}: KIND=FILE pairs and at most one FILE for the rest')
-    kind = re.match(r'[a-z_]*', map_id).group(0)  # type: ignore[union-attr]
-    for part in files:
-        name, _, path = part.partition('=')
-        if '=' in part and name == kind:
-            return path
-    return rest[0] if rest else ''
 
 
 def teacher_scores(teacher, known: np.ndarray, robot, left: int) -> np.ndarray:
@@ -375,15 +346,15 @@ def train_regret(config: ScaleConfig, run_dir: Path, held_out: List[Episode],
     log_path = run_dir / 'regret_rounds.csv'
     driver = run_dir / f'policy-{start}.pt'
     departures: List[Labels] = []
-    last = None
     rounds = regret_rounds(config)
     for index in range(len(rounds)):
+        # regret-network-K.pt is written last: a round without it is (re)done from its labels.
         network_path = run_dir / f'regret-network-{index}.pt'
         exported = run_dir / f'regret-policy-{index}.pt'
         began = time.time()
         new = label_departures(config, run_dir, index, driver)
         departures.append(new)
-        last, driver = exported, exported
+        driver = exported
         if network_path.is_file():
             continue
         network = make_network(spec)
@@ -393,7 +364,6 @@ def train_regret(config: ScaleConfig, run_dir: Path, held_out: List[Episode],
                                       * config.regret_repeat) for i in range(3))
         losses = fine_tune(network, labels,  # type: ignore[arg-type]
                            config.regret_epochs, config.learning_rate, config.margin, seed=7)
-        torch.save(network.state_dict(), network_path)
         export_policy(network, spec, exported,
                       {'trained_by': 'ccpp-train-scale', 'regret_round': index,
                        'fine_tunes_round': start, 'config': asdict(config)})
@@ -404,8 +374,8 @@ def train_regret(config: ScaleConfig, run_dir: Path, held_out: List[Episode],
                'eval_moves_per_cell': round(moves, 4), 'eval_alone_coverage': round(alone, 4),
                'eval_safe_coverage': round(safe, 4), 'seconds': round(time.time() - began, 1)}
         append_row(log_path, row)
+        torch.save(network.state_dict(), network_path)
         tqdm.write(str(row))
-    assert last is not None
     network = make_network(spec)
     network.load_state_dict(torch.load(run_dir / f'regret-network-{len(rounds) - 1}.pt'))
     path = export_policy(network, spec, run_dir / 'policy.pt',

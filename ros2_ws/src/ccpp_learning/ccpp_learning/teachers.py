@@ -8,8 +8,12 @@ revealed ("learning by cheating", Chen et al., CoRL 2019), and the DQN then lear
 `TieBreakTeacher` is warnsdorff-ties (warnsdorff-bt, whose ties alone are settled by rollouts)
 with its rollouts on the true map: everywhere but at a tie it makes warnsdorff-bt's own move, so
 the student is asked to learn only the choices the robot's knowledge leaves open.
+
+`teacher_for` and `rule_for` read ccpp-train-scale's teacher options: a teacher per map size and
+a rule file per map family.
 """
 
+import re
 from typing import List, Optional, Sequence
 
 import numpy as np
@@ -91,3 +95,31 @@ class TieBreakTeacher(WarnsdorffTiesPlanner):
 
     def tie_scores(self, known: np.ndarray, robot: Cell, tied: List[int]) -> np.ndarray:
         return self.rollout.move_scores(known, robot, self.budget_left, tied)
+
+
+def teacher_for(spec: str, shape: Sequence[int]) -> str:
+    """Return the teacher `spec` names for a map of `shape` ('NAME@SIDE,...,NAME')."""
+    choices = [part.strip() for part in spec.split(',') if part.strip()]
+    for choice in choices:
+        name, _, side = choice.partition('@')
+        if not side or max(shape) <= int(side):
+            return name
+    return choices[-1].partition('@')[0]
+
+
+def rule_for(spec: str, map_id: str) -> str:
+    """Return the rule file `spec` names for the map `map_id` ('KIND=FILE,...,FILE' or 'FILE').
+
+    The teacher may know what the robot does not, the family of the map among them: the
+    student has to tell a room from a garden by what it sees.
+    """
+    files = [part.strip() for part in spec.split(',') if part.strip()]
+    rest = [part for part in files if '=' not in part]
+    if len(rest) > 1 or any(not part.partition('=')[2] for part in files if '=' in part):
+        raise ValueError(f'tie rule {spec!r}: KIND=FILE pairs and at most one FILE for the rest')
+    kind = re.match(r'[a-z_]*', map_id).group(0)  # type: ignore[union-attr]
+    for part in files:
+        name, _, path = part.partition('=')
+        if '=' in part and name == kind:
+            return path
+    return rest[0] if rest else ''
