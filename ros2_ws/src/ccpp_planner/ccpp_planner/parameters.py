@@ -28,7 +28,7 @@ class PlannerParameters:
                             read_only=True)
     model_path: str = parameter('', 'TorchScript policy of the learned planners, or a set by '
                                 "area size 'small.pt@19,large.pt' (the longer side in cells); "
-                                'empty: the shipped set, ccpp_dqn.pt up to 19 cells a side and '
+                                'empty: the shipped set, ccpp_dqn.pt up to 17 cells a side and '
                                 'ccpp_v3_scale.pt above', read_only=True)
     tie_rule_path: str = parameter('', "warnsdorff-learned's tie rule (JSON, from "
                                    'ccpp-train-ties); empty: the shipped '

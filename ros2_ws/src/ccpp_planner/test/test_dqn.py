@@ -91,7 +91,7 @@ def test_the_shipped_set_plays_the_window_network_on_small_areas_and_the_multi_s
     from ccpp_planner.dqn.observation import MultiScaleObservation
     from ccpp_planner.policies.dqn import default_model, model_set
     planner = make_policy('dqn+safety')
-    for side, multi_scale in ((10, False), (19, False), (20, True), (64, True)):
+    for side, multi_scale in ((10, False), (17, False), (18, True), (64, True)):
         planner.reset(np.zeros((side, 12), dtype=np.uint8), (0, 0), 100)
         assert isinstance(planner.observation, MultiScaleObservation) == multi_scale, side
     shipped = default_model().parent

@@ -9,12 +9,14 @@
 ``dqn-rollout``, one step of rollout over dqn+safety, lives with the rollout planners.
 
 The ccpp preset is a set of two networks chosen by the area's longer side (MODEL_SET): the ccpp v2
-network (an 11 x 11 window, trained on 10 x 10 games) up to 19 cells a side, the ccpp v3 multi-
-scale network (trained on 10 x 10 to 64 x 64 areas by DAgger from warnsdorff-learned) above. The
-crossing was measured with dqn+safety on gardens of held-out seed 21 (40 maps a size,
-`ccpp-bench --maps garden:40:21:SIDE --model ...`), moves per reachable cell, v2 against the
-shipped v3: 16 cells 1.055 / 1.065, 18 cells 1.046 / 1.046, 20 cells 1.046 / 1.035, 24 cells
-1.061 / 1.029 (docs/benchmark.md section 1b).
+network (an 11 x 11 window, trained on 10 x 10 games) up to 17 cells a side, the ccpp v3 multi-
+scale network (trained on 10 x 10 to 64 x 64 areas by DAgger from warnsdorff-learned, then
+regret rounds) above. The crossing was measured with dqn+safety on gardens of the tuning seeds
+21, 22 and 23 (40 maps a size, `ccpp-bench --maps garden:40:SEED:SIDE --model ...`), moves per
+reachable cell, v2 against the shipped v3: at 16 cells (seed 21) 1.0548 / 1.0566, at 17 cells
+(seeds 22, 23) 1.0458 / 1.0393 and 1.0441 / 1.0455, at 18 cells (seeds 21, 22, 23) 1.046 / 1.0375,
+1.0395 / 1.0359 and 1.0443 / 1.0397, at 19 cells (seeds 22, 23) 1.0419 / 1.0371 and
+1.0398 / 1.0336 (docs/benchmark.md section 1b).
 A `model` of the form 'a.pt@19,b.pt' gives any such set; a bare file name is looked up among
 the shipped models.
 """
@@ -34,7 +36,7 @@ from ccpp_planner.game.search import (action_towards, blocked_moves, path_to_nea
 from ccpp_planner.policies.base import Policy, shipped_file
 
 MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt'}
-MODEL_SET = {'ccpp': 'ccpp_dqn.pt@19,ccpp_v3_scale.pt', 'thesis': 'thesis_dqn.pt'}
+MODEL_SET = {'ccpp': 'ccpp_dqn.pt@17,ccpp_v3_scale.pt', 'thesis': 'thesis_dqn.pt'}
 
 
 def default_model(preset: str = 'ccpp') -> Path:
