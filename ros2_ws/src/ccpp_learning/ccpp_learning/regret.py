@@ -19,14 +19,14 @@ from typing import Callable, List, Optional, Sequence, Tuple
 import numpy as np
 import torch
 
-from ccpp_learning.teachers import rule_for, teacher_for
+from ccpp_learning.teachers import make_teacher, rule_for, teacher_for
 from ccpp_planner.dqn.observation import MultiScaleObservation
 from ccpp_planner.game.coverage_game import CoverageGames
 from ccpp_planner.game.maps import Episode
 from ccpp_planner.game.search import blocked_moves
 from ccpp_planner.policies.base import Policy
 from ccpp_planner.policies.play import play_games, play_out
-from ccpp_planner.policies.registry import make_policy, takes_rule
+from ccpp_planner.policies.registry import make_policy
 
 WORSE = -1e4
 ('The score of a legal move that is neither of the two played on (lower still where a '
@@ -35,11 +35,6 @@ UNCOVERED = 1000
 'The cost of a reachable cell a continuation leaves uncovered when the budget runs out.'
 SHARES = 40
 'Games are labelled in this many interleaved shares, whatever the workers: the same labels.'
-
-
-def make_teacher(name: str, rule: str = '') -> Policy:
-    """Return the planner `name`, with the rule file `rule` where it takes one (else its own)."""
-    return make_policy(name, **({'rule': Path(rule)} if rule and takes_rule(name) else {}))
 
 
 def moves_to_finish(episode: Episode, known: np.ndarray, robot, left: int,

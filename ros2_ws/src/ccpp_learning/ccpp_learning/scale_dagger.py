@@ -44,7 +44,8 @@ from ccpp_learning.dagger import agreement, fine_tune, Labels, load_labels, nois
 from ccpp_learning.fanout import FanOut
 from ccpp_learning.regret import departure_labels, shares_of
 from ccpp_learning.run_files import append_row, parse_config
-from ccpp_learning.teachers import RolloutTeacher, rule_for, teacher_for, TieBreakTeacher
+from ccpp_learning.teachers import (make_teacher, RolloutTeacher, rule_for, teacher_for,
+                                    TieBreakTeacher)
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.observation import MultiScaleObservation
 from ccpp_planner.dqn.policy_file import export_policy
@@ -52,7 +53,7 @@ from ccpp_planner.game.coverage_game import CoverageGames
 from ccpp_planner.game.maps import Episode, parse_map_spec
 from ccpp_planner.game.search import blocked_moves
 from ccpp_planner.policies.play import play_episode, play_games
-from ccpp_planner.policies.registry import make_policy, takes_rule
+from ccpp_planner.policies.registry import make_policy
 
 DEFAULT_FAMILIES = 'thesis:10,garden:16,garden:24,garden:32,field:24,field:32,rooms:24,rooms:32'
 
@@ -147,8 +148,7 @@ def label_share(model: Optional[str], episodes: Sequence[Episode], explore: floa
         rule = rule_for(tie_rule, episode.map_id)
         teacher = (RolloutTeacher(episode.obstacles) if name == 'privileged-rollout'
                    else TieBreakTeacher(episode.obstacles) if name == 'privileged-ties'
-                   else make_policy(name, **({'rule': Path(rule)}
-                                             if rule and takes_rule(name) else {})))
+                   else make_teacher(name, rule))
         rows, cols = episode.obstacles.shape
         game = CoverageGames(1, rows, cols)
         game.reset_game(0, episode.obstacles, episode.start, episode.budget)
@@ -306,10 +306,10 @@ def label_departures(config: ScaleConfig, run_dir: Path, index: int, driver: Pat
             (str(driver), config.teacher, shares[j], config.tie_rule) for j in todo])
         for j, get in tqdm(zip(todo, getters), desc=f'regret round {index}', total=len(shares),
                            initial=len(shares) - len(todo), unit='share'):
-            part = get()
-            names = ('planes', 'features', 'scores', 'imitate', 'regrets')
+            part = get()  # (planes, features, scores, ...): training reads the first three
+            names = ('planes', 'features', 'scores')
             with open(parts_dir / f'{j:02d}.npz.tmp', 'wb') as handle:
-                np.savez(handle, **(dict(zip(names, part)) if part else {'empty': True}))
+                np.savez(handle, **(dict(zip(names, part[:3])) if part else {'empty': True}))
             (parts_dir / f'{j:02d}.npz.tmp').replace(parts_dir / f'{j:02d}.npz')
     finally:
         fanout.close()

@@ -10,9 +10,10 @@ with its rollouts on the true map: everywhere but at a tie it makes warnsdorff-b
 the student is asked to learn only the choices the robot's knowledge leaves open.
 
 `teacher_for` and `rule_for` read ccpp-train-scale's teacher options: a teacher per map size and
-a rule file per map family.
+a rule file per map family; `make_teacher` builds a planner teacher with its rule file.
 """
 
+from pathlib import Path
 import re
 from typing import List, Optional, Sequence
 
@@ -22,7 +23,7 @@ from ccpp_planner.game.coverage_game import CoverageGames
 from ccpp_planner.game.grid import ACTION_STEPS, Cell, VISITED
 from ccpp_planner.policies.base import Policy
 from ccpp_planner.policies.play import play_out
-from ccpp_planner.policies.registry import make_policy
+from ccpp_planner.policies.registry import make_policy, takes_rule
 from ccpp_planner.policies.rollout import WarnsdorffTiesPlanner
 
 
@@ -123,3 +124,8 @@ def rule_for(spec: str, map_id: str) -> str:
         if '=' in part and name == kind:
             return path
     return rest[0] if rest else ''
+
+
+def make_teacher(name: str, rule: str = '') -> Policy:
+    """Return the planner `name`, with the rule file `rule` where it takes one (else its own)."""
+    return make_policy(name, **({'rule': Path(rule)} if rule and takes_rule(name) else {}))
