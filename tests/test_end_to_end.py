@@ -26,6 +26,8 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 PLANNER = {'map_rows': 8, 'map_cols': 8, 'map_origin_x': 0.0, 'map_origin_y': 0.0,
            'autostart': True, 'budget': 120, 'max_linear': 1.0, 'max_angular': 3.0,
            'linear_gain': 4.0, 'angular_gain': 5.0}
+# Twice as fast, where no obstacle appears in front of the robot while it drives.
+FAST = dict(PLANNER, max_linear=2.0, max_angular=6.0, linear_gain=8.0, angular_gain=12.0)
 
 
 def play(*arguments):
@@ -244,7 +246,7 @@ def test_covering_lawn_only_never_drives_onto_the_patio_and_covers_the_lawn(
         ros_multiprocess, tmp_path):
     patio = WORLD.parent / 'patio_garden.txt'
     config = {'sim_node': {'world': str(patio)}, 'perception_node': {},
-              'planner_node': dict(PLANNER, state_file=str(tmp_path / 'run.npz'),
+              'planner_node': dict(FAST, state_file=str(tmp_path / 'run.npz'),
                                    lawn_only=True)}
     nodes = start_nodes(config, tmp_path, dict(os.environ))
     try:

@@ -96,7 +96,8 @@ class ScaleConfig:
      'moves on the true map and the one that finishes sooner is the label '
      "(ccpp_learning.regret). policy.pt is then the last regret round's network.")
     regret_families: str = 'garden:32,rooms:40,field:48,rooms:32,garden:48,field:32'
-    'KIND:SIZE list of the families of the regret rounds (their games: round 40 up).'
+    ('KIND:SIZE list of the families of the regret rounds (their games: round 40 up); per round '
+     'as "LIST;LIST": round K plays the K-th list, the last for the rest.')
     regret_start: int = -1
     ('The DAgger round whose network every regret round fine-tunes afresh (-1: the best round, '
      'as policy.pt would be without regret rounds).')
@@ -270,7 +271,9 @@ def regret_rounds(config: ScaleConfig) -> List[int]:
 def regret_episodes(config: ScaleConfig, index: int) -> List[Episode]:
     """Return the games of regret round `index`."""
     games = regret_rounds(config)[index]
-    return round_episodes(replace(config, games=games, families=config.regret_families),
+    per_round = [part for part in config.regret_families.split(';') if part.strip()]
+    families = per_round[min(index, len(per_round) - 1)]
+    return round_episodes(replace(config, games=games, families=families),
                           REGRET_ROUND_ZERO + index)
 
 

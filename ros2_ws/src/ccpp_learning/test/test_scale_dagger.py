@@ -183,3 +183,11 @@ def test_regret_rounds_refuse_a_teacher_that_cannot_play_on(tmp_path):
     with pytest.raises(SystemExit, match='registered planner'):
         main(['--run-name', 'r', '--teacher', 'privileged-rollout', '--regret-games', '2',
               '--runs', str(tmp_path)])
+
+
+def test_each_regret_round_plays_its_own_families_and_the_last_list_the_rest():
+    config = ScaleConfig(regret_games='2,2,2', regret_families='garden:12;indoor:24,rooms:20')
+    shapes = [[e.obstacles.shape for e in regret_episodes(config, k)] for k in range(3)]
+    assert shapes == [[(12, 12)] * 2, [(24, 24), (20, 20)], [(24, 24), (20, 20)]]
+    assert [e.map_id for e in regret_episodes(config, 1)] != [
+        e.map_id for e in regret_episodes(config, 2)]

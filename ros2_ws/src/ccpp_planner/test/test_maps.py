@@ -110,6 +110,24 @@ def test_robot_scale_families_are_seeded_and_start_in_their_largest_area(kind, s
     assert len({episode.obstacles.tobytes() for episode in episodes}) == 8
 
 
+def test_indoor_floors_are_seeded_walled_and_have_the_dead_ends_clean_rooms_lack():
+    from ccpp_planner.game.maps import generated_episodes
+
+    def dead_ends(episode):  # reachable cells with one reachable neighbour
+        area = np.pad(episode.reachable, 1)
+        around = (area[:-2, 1:-1].astype(int) + area[2:, 1:-1] + area[1:-1, :-2]
+                  + area[1:-1, 2:])
+        return int((episode.reachable & (around == 1)).sum())
+
+    floors = generated_episodes('indoor', 8, seed=4, size=48)
+    for floor, same in zip(floors, generated_episodes('indoor', 8, seed=4, size=48)):
+        assert (floor.obstacles == same.obstacles).all() and floor.start == same.start
+        assert floor.obstacles[[0, -1]].all() and floor.obstacles[:, [0, -1]].all(), floor.map_id
+        assert floor.reachable.sum() >= 0.1 * 48 * 48, floor.map_id
+    rooms = generated_episodes('rooms', 8, seed=4, size=48)
+    assert sum(map(dead_ends, floors)) > 8 + sum(map(dead_ends, rooms))
+
+
 def test_an_unknown_map_kind_names_every_kind():
     with pytest.raises(ValueError, match='thesis, garden, field, rooms'):
         list(parse_map_spec('forest:3:1'))

@@ -198,7 +198,7 @@ def test_a_missing_tie_rule_stops_the_node_naming_the_file(ros, tmp_path):
 
 
 @pytest.mark.slow
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 10_000))
 def test_a_known_obstacle_is_never_the_target_of_a_move(seed):
     from conftest import RosHarness

@@ -152,17 +152,19 @@ def field_map(rng: np.random.Generator, size: int = 48) -> np.ndarray:
     return obstacles
 
 
-def rooms_map(rng: np.random.Generator, size: int = 40) -> np.ndarray:
+def rooms_map(rng: np.random.Generator, size: int = 40, depth: int = 4,
+              smallest: int = 10) -> np.ndarray:
     """Draw rooms and corridors: walls that split the floor recursively, with doors, and furniture.
 
     Each split leaves a door one to three cells wide; a split along a long side may leave a
-    corridor (two walls with a gap between them).
+    corridor (two walls with a gap between them). A room is split `depth` times at most, and not
+    once its longer side is below `smallest` (at least 9) cells.
     """
     obstacles = np.zeros((size, size), dtype=bool)
 
     def split(top: int, left: int, bottom: int, right: int, depth: int) -> None:
         height, width = bottom - top, right - left
-        if depth == 0 or max(height, width) < 10 or min(height, width) < 4:
+        if depth == 0 or max(height, width) < smallest or min(height, width) < 4:
             if height > 4 and width > 4 and rng.random() < 0.7:  # a piece of furniture
                 h = rng.integers(1, max(2, height // 3) + 1)
                 w = rng.integers(1, max(2, width // 3) + 1)
@@ -187,11 +189,44 @@ def rooms_map(rng: np.random.Generator, size: int = 40) -> np.ndarray:
             split(top, left, bottom, at, depth - 1)
             split(top, at + 1 + (corridor + 1 if corridor else 0), bottom, right, depth - 1)
 
-    split(0, 0, size, size, 4)
+    split(0, 0, size, size, depth)
     return obstacles
 
 
-GENERATORS = {'garden': (garden_map, 32), 'field': (field_map, 48), 'rooms': (rooms_map, 40)}
+def indoor_map(rng: np.random.Generator, size: int = 48) -> np.ndarray:
+    """Draw the SLAM map of a building floor: small rooms on a ragged footprint, cluttered.
+
+    What the clean `rooms_map` lacks and a real floor scanned by a robot has: rooms of two to
+    four metres (at 0.5 m cells), a footprint that is not the square, shelves and boxes against
+    the walls that close doors and leave one-cell dead ends, free-standing pillars, and wall
+    cells the scan saw through (narrow gaps). Only the largest area is played.
+    """
+    from scipy import ndimage
+    obstacles = rooms_map(rng, size, depth=6, smallest=9)
+    for _ in range(rng.integers(1, 4)):  # the footprint: notches cut from the outline
+        height, width = rng.integers(size // 6, size // 3 + 1, size=2)
+        rows = slice(0, height) if rng.random() < 0.5 else slice(size - height, size)
+        cols = slice(0, width) if rng.random() < 0.5 else slice(size - width, size)
+        obstacles[rows, cols] = True
+    obstacles[[0, -1], :] = True
+    obstacles[:, [0, -1]] = True
+    for _ in range(rng.integers(size * size // 30, size * size // 15)):  # clutter at the walls
+        cells = np.argwhere(~obstacles & ndimage.binary_dilation(obstacles))
+        row, col = cells[rng.integers(len(cells))]
+        length = int(rng.integers(1, 3))
+        height, width = (1, length) if rng.random() < 0.5 else (length, 1)
+        obstacles[row:row + height, col:col + width] = True
+    for _ in range(rng.integers(size // 8, size // 4)):  # pillars and boxes in the open
+        row, col = rng.integers(1, size - 1, size=2)
+        obstacles[row, col] = True
+    walls = np.argwhere(obstacles[1:-1, 1:-1]) + 1  # scan noise: wall cells seen through
+    for row, col in walls[rng.choice(len(walls), size=max(1, len(walls) // 80), replace=False)]:
+        obstacles[row, col] = False
+    return obstacles
+
+
+GENERATORS = {'garden': (garden_map, 32), 'field': (field_map, 48), 'rooms': (rooms_map, 40),
+              'indoor': (indoor_map, 48)}
 'Robot-scale map families of `--maps`: kind -> (generator, default side).'
 
 
@@ -308,7 +343,7 @@ def load_scenarios(path: Path, cell_size: float) -> List[Episode]:
 
 
 def parse_map_spec(spec: str) -> Iterator[Episode]:
-    """Expand a `--maps` spec: KIND:COUNT:SEED[:SIZE], KIND thesis, garden, field or rooms."""
+    """Expand a `--maps` spec: KIND:COUNT:SEED[:SIZE], KIND thesis or one of GENERATORS."""
     parts = spec.split(':')
     try:
         kind, count, seed = parts[0], int(parts[1]), int(parts[2])
