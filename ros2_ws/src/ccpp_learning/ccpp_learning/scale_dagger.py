@@ -272,6 +272,8 @@ def regret_episodes(config: ScaleConfig, index: int) -> List[Episode]:
     """Return the games of regret round `index`."""
     games = regret_rounds(config)[index]
     per_round = [part for part in config.regret_families.split(';') if part.strip()]
+    if not per_round:
+        raise SystemExit('--regret-families: no family given (KIND:SIZE,...[;KIND:SIZE,...])')
     families = per_round[min(index, len(per_round) - 1)]
     return round_episodes(replace(config, games=games, families=families),
                           REGRET_ROUND_ZERO + index)

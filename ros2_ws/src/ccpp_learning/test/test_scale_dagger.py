@@ -191,3 +191,5 @@ def test_each_regret_round_plays_its_own_families_and_the_last_list_the_rest():
     assert shapes == [[(12, 12)] * 2, [(24, 24), (20, 20)], [(24, 24), (20, 20)]]
     assert [e.map_id for e in regret_episodes(config, 1)] != [
         e.map_id for e in regret_episodes(config, 2)]
+    with pytest.raises(SystemExit, match='no family'):
+        regret_episodes(ScaleConfig(regret_games='2', regret_families=';'), 0)

@@ -128,6 +128,12 @@ def test_indoor_floors_are_seeded_walled_and_have_the_dead_ends_clean_rooms_lack
     assert sum(map(dead_ends, floors)) > 8 + sum(map(dead_ends, rooms))
 
 
+def test_rooms_smaller_than_a_split_needs_are_refused_by_name():
+    from ccpp_planner.game.maps import rooms_map
+    with pytest.raises(ValueError, match='smallest 8 is below 9'):
+        rooms_map(np.random.default_rng(0), 40, smallest=8)
+
+
 def test_an_unknown_map_kind_names_every_kind():
     with pytest.raises(ValueError, match='thesis, garden, field, rooms'):
         list(parse_map_spec('forest:3:1'))

@@ -160,6 +160,8 @@ def rooms_map(rng: np.random.Generator, size: int = 40, depth: int = 4,
     corridor (two walls with a gap between them). A room is split `depth` times at most, and not
     once its longer side is below `smallest` (at least 9) cells.
     """
+    if smallest < 9:  # a split keeps 4 cells on either side of its wall
+        raise ValueError(f'rooms_map: smallest {smallest} is below 9 cells')
     obstacles = np.zeros((size, size), dtype=bool)
 
     def split(top: int, left: int, bottom: int, right: int, depth: int) -> None:
@@ -197,9 +199,9 @@ def indoor_map(rng: np.random.Generator, size: int = 48) -> np.ndarray:
     """Draw the SLAM map of a building floor: small rooms on a ragged footprint, cluttered.
 
     What the clean `rooms_map` lacks and a real floor scanned by a robot has: rooms of two to
-    four metres (at 0.5 m cells), a footprint that is not the square, shelves and boxes against
-    the walls that close doors and leave one-cell dead ends, free-standing pillars, and wall
-    cells the scan saw through (narrow gaps). Only the largest area is played.
+    four and a half metres (at 0.5 m cells), a footprint that is not the square, shelves and
+    boxes against the walls that close doors and leave one-cell dead ends, free-standing
+    pillars, and wall cells the scan saw through (narrow gaps). Only the largest area is played.
     """
     from scipy import ndimage
     obstacles = rooms_map(rng, size, depth=6, smallest=9)
