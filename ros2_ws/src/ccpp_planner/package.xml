@@ -21,6 +21,7 @@
   <exec_depend>ccpp_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-elkai-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-torch-pip</exec_depend>

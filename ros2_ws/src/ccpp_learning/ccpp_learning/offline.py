@@ -6,13 +6,10 @@ on the 4-connected grid, from the start cell, with LKH-3 (Helsgaun's solver, thr
 under a time limit per map. Every benchmark table reports each planner's moves per cell and its
 ratio to this walk on the same games.
 
-The open path from a fixed start is the closed-tour solver's usual reduction: a dummy city at
-distance 0 from every city, and a large constant on every edge between the start and another
-real city. The best tour then runs start - dummy - ... , and cutting it at the dummy leaves a
-path that begins at the start.
+The open path is solved by `ccpp_planner.game.tsp.solve_open_path`, which the `known-tour`
+planner shares.
 """
 
-import io
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -23,6 +20,7 @@ from ccpp_planner.game.coverage_game import reachable_cells
 from ccpp_planner.game.grid import Cell
 from ccpp_planner.game.maps import Episode
 from ccpp_planner.game.search import action_towards
+from ccpp_planner.game.tsp import solve_open_path
 from ccpp_planner.policies.base import Policy
 
 
@@ -55,42 +53,6 @@ def route(predecessors: np.ndarray, source: int, target: int) -> List[int]:
     while path[-1] != source:
         path.append(int(predecessors[source, path[-1]]))
     return path[-2::-1]
-
-
-def solve_open_path(distances: np.ndarray, start: int, seconds: float, seed: int = 1) -> List[int]:
-    """Return an order of every city that begins at `start`, nearly minimising the path length.
-
-    Calls LKH-3 through elkai's solver entry point with a TIME_LIMIT: elkai's public
-    `DistanceMatrix.solve_tsp` passes only RUNS, and a 3,000-cell garden needs the time limit.
-    """
-    from elkai import _elkai  # the benchmark's dependency only, never the robot's
-    n = len(distances)
-    if n == 1:
-        return [0]
-    if n == 2:
-        return [start, 1 - start]
-    big = int(distances.max()) * (n + 1) + 1
-    matrix = np.zeros((n + 1, n + 1), dtype=np.int64)
-    matrix[:n, :n] = distances
-    matrix[start, :n] += big
-    matrix[:n, start] += big
-    matrix[start, start] = 0
-    np.fill_diagonal(matrix, 0)
-    # LKH reads TSPLIB text, and elkai's build of it takes only a full matrix.
-    text = io.StringIO()
-    np.savetxt(text, matrix, fmt='%d')
-    problem = (f'TYPE : TSP\nDIMENSION : {n + 1}\nEDGE_WEIGHT_TYPE : EXPLICIT\n'
-               f'EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{text.getvalue()}EOF\n')
-    params = (f'PROBLEM_FILE = :stdin:\nRUNS = 1\nSEED = {seed}\n'
-              f'TIME_LIMIT = {seconds:.3f}\nMAX_TRIALS = {max(n, 100)}\n')
-    tour = [city - 1 for city in _elkai.solve_problem(params, problem)]
-    dummy = tour.index(n)
-    tour = tour[dummy + 1:] + tour[:dummy]
-    if tour[0] != start:
-        tour.reverse()
-    if tour[0] != start:
-        raise RuntimeError('LKH returned a tour in which the start is not next to the dummy city')
-    return tour
 
 
 def covering_walk(obstacles: np.ndarray, start: Cell, seconds: float = 10.0) -> List[Cell]:

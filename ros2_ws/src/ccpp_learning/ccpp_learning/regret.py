@@ -113,7 +113,7 @@ def departure_labels(driver_file: str, teacher: str, episodes: Sequence[Episode]
                                  np.array([int(game.budget_left[0])]))
     kept: List[tuple] = []
     for episode in episodes:
-        name = teacher_for(teacher, episode.obstacles.shape)
+        name = teacher_for(teacher, episode.obstacles.shape, episode.map_id)
         rule = rule_for(tie_rule, episode.map_id)
         observation.reset([0])
         _, found = play_departures(driver_file, lambda: make_teacher(name, rule), episode,

@@ -71,9 +71,10 @@ class ScaleConfig:
     teacher: str = 'privileged-rollout'
     ('Who labels: privileged-rollout (warnsdorff-bt played to the end on the true map after each '
      'move), privileged-ties (warnsdorff-bt with only its ties broken that way) or a registered '
-     'planner (its own move, from what the robot knows); per size as '
-     '"NAME@SIDE,...,NAME": the first whose SIDE is at least the longer side of the map, the '
-     'last for the rest (warnsdorff-rollout@10,warnsdorff-bt).')
+     'planner (its own move, from what the robot knows); per family and size as '
+     '"KIND=NAME,...,NAME@SIDE,...,NAME": the family\'s own where KIND names the map, else the '
+     'first whose SIDE is at least the longer side of the map, the last for the rest '
+     '(rooms=known-tour,warnsdorff-rollout@10,warnsdorff-bt).')
     tie_rule: str = ''
     ("warnsdorff-learned's rule file when it teaches (empty: the shipped rule); per map family as "
      '"KIND=FILE,...,FILE": the file of the family whose KIND names the map (rooms=a.json), the '
@@ -145,7 +146,7 @@ def label_share(model: Optional[str], episodes: Sequence[Episode], explore: floa
         rng = np.random.default_rng(seed)
         driver = (make_policy('dqn+safety', model=Path(model)) if model
                   else make_policy('warnsdorff-bt'))
-        name = teacher_for(teacher_name, episode.obstacles.shape)
+        name = teacher_for(teacher_name, episode.obstacles.shape, episode.map_id)
         rule = rule_for(tie_rule, episode.map_id)
         teacher = (RolloutTeacher(episode.obstacles) if name == 'privileged-rollout'
                    else TieBreakTeacher(episode.obstacles) if name == 'privileged-ties'

@@ -9,8 +9,8 @@ revealed ("learning by cheating", Chen et al., CoRL 2019), and the DQN then lear
 with its rollouts on the true map: everywhere but at a tie it makes warnsdorff-bt's own move, so
 the student is asked to learn only the choices the robot's knowledge leaves open.
 
-`teacher_for` and `rule_for` read ccpp-train-scale's teacher options: a teacher per map size and
-a rule file per map family; `make_teacher` builds a planner teacher with its rule file.
+`teacher_for` and `rule_for` read ccpp-train-scale's teacher options: a teacher per map family or
+size and a rule file per map family; `make_teacher` builds a planner teacher with its rule file.
 """
 
 from pathlib import Path
@@ -98,14 +98,28 @@ class TieBreakTeacher(WarnsdorffTiesPlanner):
         return self.rollout.move_scores(known, robot, self.budget_left, tied)
 
 
-def teacher_for(spec: str, shape: Sequence[int]) -> str:
-    """Return the teacher `spec` names for a map of `shape` ('NAME@SIDE,...,NAME')."""
+def teacher_for(spec: str, shape: Sequence[int], map_id: str = '') -> str:
+    """Return the teacher `spec` names for a map of `shape` and id `map_id`.
+
+    `spec` is 'NAME', or a list of choices: 'KIND=NAME' for the maps of family KIND (the
+    teacher may know the family; the student has to tell it by what it sees), then 'NAME@SIDE'
+    for maps whose longer side is at most SIDE, the last choice for the rest
+    ('rooms=known-tour,warnsdorff-rollout@10,warnsdorff-learned').
+    """
     choices = [part.strip() for part in spec.split(',') if part.strip()]
+    kind = re.match(r'[a-z_]*', map_id).group(0)  # type: ignore[union-attr]
     for choice in choices:
+        family, _, name = choice.rpartition('=')
+        if family and family == kind:
+            return name
+    by_size = [choice for choice in choices if '=' not in choice]
+    if not by_size:
+        raise ValueError(f'teacher {spec!r}: a NAME or NAME@SIDE for the maps no KIND= names')
+    for choice in by_size:
         name, _, side = choice.partition('@')
         if not side or max(shape) <= int(side):
             return name
-    return choices[-1].partition('@')[0]
+    return by_size[-1].partition('@')[0]
 
 
 def rule_for(spec: str, map_id: str) -> str:

@@ -11,7 +11,8 @@ from ccpp_learning.dagger import load_labels
 from ccpp_learning.regret import departure_labels, shares_of, WORSE
 from ccpp_learning.run_files import append_row
 from ccpp_learning.scale_dagger import (label_departures, label_round, main, regret_episodes,
-                                        round_episodes, rule_for, ScaleConfig)
+                                        round_episodes, rule_for, ScaleConfig,
+                                        teacher_for)
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.policy_file import load_policy
 from ccpp_planner.policies.tie_rule import save_rule, warnsdorff_order
@@ -111,6 +112,16 @@ def test_a_rule_spec_names_a_file_per_family_and_refuses_two_for_the_rest():
     assert rule_for('rooms=a.json', 'field48-1000-0') == ''  # the shipped rule
     with pytest.raises(ValueError, match='at most one FILE'):
         rule_for('a.json,b.json', 'rooms40-21-0')
+
+
+def test_a_teacher_spec_names_a_planner_per_family_then_per_size():
+    spec = 'rooms=known-tour,indoor=known-tour,warnsdorff-rollout@10,warnsdorff-learned'
+    assert teacher_for(spec, (40, 40), 'rooms40-21-0') == 'known-tour'
+    assert teacher_for(spec, (10, 10), 'thesis-7-3') == 'warnsdorff-rollout'
+    assert teacher_for(spec, (32, 32), 'garden32-1000-3') == 'warnsdorff-learned'
+    assert teacher_for('warnsdorff-bt', (64, 64), 'indoor64-1-0') == 'warnsdorff-bt'
+    with pytest.raises(ValueError, match='no KIND= names'):
+        teacher_for('rooms=known-tour', (32, 32), 'garden32-1000-3')
 
 
 def test_a_log_begun_by_an_older_version_keeps_its_columns_when_a_run_resumes(tmp_path):

@@ -5,12 +5,13 @@ import pytest
 
 from ccpp_planner.game.coverage_game import replay_path
 from ccpp_planner.game.grid import neighbour
-from ccpp_planner.game.maps import Episode, garden_episodes, thesis_episodes
+from ccpp_planner.game.maps import Episode, garden_episodes, parse_map_spec, thesis_episodes
 from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import CLASSICAL_POLICIES, make_policy
 
 
-@pytest.mark.parametrize('name', ['spiral-bt', 'boustrophedon-bt', 'greedy', 'warnsdorff-bt'])
+@pytest.mark.parametrize('name', ['spiral-bt', 'boustrophedon-bt', 'greedy', 'warnsdorff-bt',
+                                  'known-tour'])
 def test_backtracking_planners_cover_every_reachable_cell_given_enough_budget(name):
     policy = make_policy(name)
     for episode in thesis_episodes(30, seed=2) + garden_episodes(2, seed=4, size=24):
@@ -114,7 +115,7 @@ def test_unknown_policy_names_list_every_known_one_the_learned_ones_too():
         assert name in str(error.value)
 
 
-@pytest.mark.parametrize('name', ['spiral-bt', 'boustrophedon-bt', 'warnsdorff-bt'])
+@pytest.mark.parametrize('name', ['spiral-bt', 'boustrophedon-bt', 'warnsdorff-bt', 'known-tour'])
 def test_a_backtracking_planner_moved_off_its_route_replans_from_where_it_is(name):
     policy = make_policy(name)
     known = np.full((6, 6), 3, dtype=np.uint8)  # all visited but one far cell
@@ -125,3 +126,44 @@ def test_a_backtracking_planner_moved_off_its_route_replans_from_where_it_is(nam
     action = policy.act(known, (2, 2), 99)  # a safety layer moved the robot elsewhere
     assert policy.route[-1] == (5, 5) and len(policy.route) == 6, 'a shortest path from (2, 2)'
     assert neighbour((2, 2), action) == policy.route[0], 'the move follows the new route'
+
+
+def test_known_tour_covers_cluttered_floors_in_fewer_moves_than_warnsdorff_bt():
+    # The point of the planner (docs/benchmark.md, "known-tour"): on floors with pockets it
+    # visits each pocket while it is next to it. Seed 5 is neither a tuning nor a held-out seed.
+    episodes = list(parse_map_spec('indoor:3:5:32'))
+    tour = [play_episode(make_policy('known-tour'), e) for e in episodes]
+    bt = [play_episode(make_policy('warnsdorff-bt'), e) for e in episodes]
+    assert all(r.complete and r.bumps == 0 for r in tour)
+    assert sum(r.moves for r in tour) < sum(r.moves for r in bt)
+
+
+def test_known_tour_plays_the_same_path_every_time():
+    # Its solver is capped by trials, not by time: the benchmark's games repeat on any machine.
+    episode = next(iter(parse_map_spec('rooms:1:6:20')))
+    first = play_episode(make_policy('known-tour'), episode)
+    again = play_episode(make_policy('known-tour'), episode)
+    assert first.complete and first.path == again.path
+
+
+def test_known_tour_holds_its_target_while_the_route_there_stays_open():
+    # Replanned every move, the nearest cells shift with the robot and the first city can swing
+    # from one side to the other; the planner keeps its target until it is reached.
+    known = np.full((3, 9), 3, dtype=np.uint8)
+    known[2, 8] = 1
+    policy = make_policy('known-tour')
+    policy.reset(known, (0, 4), 100)
+    robot = neighbour((0, 4), policy.act(known, (0, 4), 100))
+    target = policy.route[-1]
+    known[0, 3] = 1  # a cell left behind turns up next to where the robot was
+    robot = neighbour(robot, policy.act(known, robot, 99))
+    assert target == (2, 8) and policy.route[-1] == target
+    known[2, 8] = 2  # the target turns out to be an obstacle: the planner turns to what is left
+    policy.act(known, robot, 98)
+    assert policy.route[-1] == (0, 3)
+
+
+@pytest.mark.parametrize('option', [{'horizon': 0}, {'trials': 0}])
+def test_known_tour_refuses_a_horizon_or_trials_below_one(option):
+    with pytest.raises(ValueError, match='known-tour'):
+        make_policy('known-tour', **option)

@@ -13,6 +13,7 @@ _CLASSICAL = 'ccpp_planner.policies.classical'
 _ROLLOUT = 'ccpp_planner.policies.rollout'
 _DQN = 'ccpp_planner.policies.dqn'
 _TIE_RULE = 'ccpp_planner.policies.tie_rule'
+_TOUR = 'ccpp_planner.policies.tour'
 
 # name -> (module, factory taking seed=... and the policy's options)
 POLICIES: Dict[str, Tuple[str, str]] = {
@@ -26,6 +27,7 @@ POLICIES: Dict[str, Tuple[str, str]] = {
     'warnsdorff-rollout': (_ROLLOUT, 'warnsdorff_rollout'),
     'warnsdorff-ties': (_ROLLOUT, 'warnsdorff_ties'),
     'warnsdorff-learned': (_TIE_RULE, 'warnsdorff_learned'),
+    'known-tour': (_TOUR, 'KnownTourPlanner'),
     'dqn': (_DQN, 'dqn'),
     'dqn-thesis': (_DQN, 'dqn_thesis'),
     'dqn+safety': (_DQN, 'dqn_safety'),
@@ -34,7 +36,7 @@ POLICIES: Dict[str, Tuple[str, str]] = {
 
 CLASSICAL_POLICIES: Tuple[str, ...] = ('random', 'spiral', 'boustrophedon', 'spiral-bt',
                                        'boustrophedon-bt', 'greedy', 'warnsdorff-bt',
-                                       'warnsdorff-rollout', 'warnsdorff-ties')
+                                       'warnsdorff-rollout', 'warnsdorff-ties', 'known-tour')
 NETWORK_POLICIES: Tuple[str, ...] = ('dqn', 'dqn-thesis', 'dqn+safety', 'dqn-rollout')
 # The planners with learned parameters: the networks, and warnsdorff-learned's tie rule.
 LEARNED_POLICIES: Tuple[str, ...] = NETWORK_POLICIES + ('warnsdorff-learned',)

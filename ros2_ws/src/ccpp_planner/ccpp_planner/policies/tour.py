@@ -1,0 +1,118 @@
+"""known-tour: a short tour of the known map's nearest unvisited cells, replanned at each target.
+
+The robot knows its map only as far as the sensor has reached. Warnsdorff's rule looks one cell
+ahead; this planner looks `horizon` cells ahead. It takes the `horizon` unvisited known free
+cells nearest to the robot (breadth-first over the known traversable cells), orders them by an
+open travelling-salesman path from the robot with shortest-path distances over those cells
+(LKH-3, `ccpp_planner.game.tsp`), and drives to the first cell of that path. It holds that
+target until it is reached, and plans again then, or as soon as the route is void: an obstacle
+appeared on it, or the target was covered on the way.
+
+Holding the target matters: replanned every move, the nearest-cells set shifts with the robot
+and the first city can swing between two sides of it, so the robot dithers on the spot.
+
+It is strong on cluttered floors (rooms, shelves, pockets: the path visits a pocket while the
+robot is next to it, where Warnsdorff often leaves it for a walk back) and weak on open lawns,
+where Warnsdorff's wall-hugging sweep is near-optimal and a tour of a thin band of known cells
+leaves ragged edges behind (docs/benchmark.md, "known-tour"). It uses only what the robot
+knows; a plan takes a few milliseconds and comes once per target.
+"""
+
+from collections import deque
+from typing import Dict, List, Optional
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import shortest_path
+
+from ccpp_planner.game.grid import ACTION_STEPS, Cell, FREE, VISITED
+from ccpp_planner.game.search import action_towards, route_still_valid
+from ccpp_planner.game.tsp import solve_open_path
+from ccpp_planner.policies.base import Policy
+
+STEPS = [tuple(step) for step in ACTION_STEPS.tolist()]
+
+
+def known_distances(traversable: np.ndarray, cities: List[Cell]) -> np.ndarray:
+    """Return the shortest 4-connected path lengths between `cities` over `traversable` cells.
+
+    scipy's compiled breadth-first search (unweighted Dijkstra) from each city: a plan's 41
+    cities on a 64 x 64 map take a few milliseconds.
+    """
+    rows, cols = traversable.shape
+    cells = np.argwhere(traversable)
+    index = np.full((rows, cols), -1, dtype=np.int64)
+    index[cells[:, 0], cells[:, 1]] = np.arange(len(cells))
+    sources, targets = [], []
+    for step in ((0, 1), (1, 0)):
+        onward = cells + np.asarray(step)
+        inside = (onward[:, 0] < rows) & (onward[:, 1] < cols)
+        here, there = cells[inside], onward[inside]
+        both = traversable[there[:, 0], there[:, 1]]
+        sources.append(index[here[both, 0], here[both, 1]])
+        targets.append(index[there[both, 0], there[both, 1]])
+    a, b = np.concatenate(sources), np.concatenate(targets)
+    graph = csr_matrix((np.ones(2 * len(a)), (np.concatenate([a, b]), np.concatenate([b, a]))),
+                       shape=(len(cells), len(cells)))
+    city_index = [int(index[city]) for city in cities]
+    distances = shortest_path(graph, method='D', unweighted=True, indices=city_index)
+    return np.round(distances[:, city_index]).astype(np.int64)
+
+
+class KnownTourPlanner(Policy):
+    """Drive to the first cell of an open tour through the `horizon` nearest unvisited cells."""
+
+    def __init__(self, seed: int = 0, horizon: int = 40, trials: int = 5) -> None:
+        if horizon < 1:
+            raise ValueError(f'known-tour horizon must be at least 1 cell, not {horizon}')
+        if trials < 1:
+            raise ValueError(f'known-tour trials must be at least 1, not {trials}')
+        self.horizon, self.trials, self.seed = horizon, trials, seed + 1  # LKH's seed is >= 1
+        self.route: List[Cell] = []
+
+    def reset(self, known, robot, budget_left):
+        self.route = []
+
+    def moved(self, action):
+        self.route = []
+
+    def act(self, known, robot, budget_left):
+        if self.route and self.route[0] == robot:
+            self.route.pop(0)
+        if not (self.route and route_still_valid(known, robot, self.route)):
+            self.route = self.plan(known, robot)
+            if not self.route:
+                return 0  # nothing unvisited is in reach: the game is complete
+        return action_towards(robot, self.route[0])
+
+    def plan(self, known: np.ndarray, robot: Cell) -> List[Cell]:
+        """Return the route (robot excluded) to the first city of a fresh tour; [] if none."""
+        rows, cols = known.shape
+        traversable = (known == FREE) | (known == VISITED)
+        parent: Dict[Cell, Optional[Cell]] = {robot: None}
+        frontier = deque([robot])
+        nearest: List[Cell] = []
+        while frontier and len(nearest) < self.horizon:
+            cell = frontier.popleft()
+            for d_row, d_col in STEPS:
+                onward = (cell[0] + d_row, cell[1] + d_col)
+                if (0 <= onward[0] < rows and 0 <= onward[1] < cols and onward not in parent
+                        and traversable[onward]):
+                    parent[onward] = cell
+                    frontier.append(onward)
+                    if known[onward] == FREE:
+                        nearest.append(onward)
+        if not nearest:
+            return []
+        target = nearest[0]
+        if len(nearest) > 1:
+            cities = [robot] + nearest
+            # Capped by trials, not by time, so the route is the same on any machine; the second
+            # is only a guard.
+            order = solve_open_path(known_distances(traversable, cities), 0, 1.0, self.seed,
+                                    self.trials)
+            target = cities[order[1]]
+        route = [target]
+        while parent[route[-1]] != robot:
+            route.append(parent[route[-1]])  # type: ignore[arg-type]
+        return route[::-1]
