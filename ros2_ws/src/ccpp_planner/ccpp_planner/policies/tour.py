@@ -1,4 +1,4 @@
-"""known-tour: a short tour of the known map's nearest unvisited cells, replanned at each target.
+"""known-tour: a tour of the known map's nearest unvisited cells, replanned at each target.
 
 The robot knows its map only as far as the sensor has reached. Warnsdorff's rule looks one cell
 ahead; this planner looks `horizon` cells ahead. It takes the `horizon` unvisited known free
@@ -11,11 +11,10 @@ appeared on it, or the target was covered on the way.
 Holding the target matters: replanned every move, the nearest-cells set shifts with the robot
 and the first city can swing between two sides of it, so the robot dithers on the spot.
 
-It is strong on cluttered floors (rooms, shelves, pockets: the path visits a pocket while the
-robot is next to it, where Warnsdorff often leaves it for a walk back) and weak on open lawns,
-where Warnsdorff's wall-hugging sweep is near-optimal and a tour of a thin band of known cells
-leaves ragged edges behind (docs/benchmark.md, "known-tour"). It uses only what the robot
-knows; a plan takes a few milliseconds and comes once per target.
+The horizon matters too. With 40 cells the tour spans a thin band of the known map and leaves
+ragged edges behind on open lawns; with 160 it is the strongest planner here on cluttered floors
+and near warnsdorff-bt on lawns (docs/benchmark.md, "known-tour"). It uses only what the robot
+knows; a plan takes tens of milliseconds and comes once per target.
 """
 
 from collections import deque
@@ -62,7 +61,7 @@ def known_distances(traversable: np.ndarray, cities: List[Cell]) -> np.ndarray:
 class KnownTourPlanner(Policy):
     """Drive to the first cell of an open tour through the `horizon` nearest unvisited cells."""
 
-    def __init__(self, seed: int = 0, horizon: int = 40, trials: int = 5) -> None:
+    def __init__(self, seed: int = 0, horizon: int = 160, trials: int = 5) -> None:
         if horizon < 1:
             raise ValueError(f'known-tour horizon must be at least 1 cell, not {horizon}')
         if trials < 1:
