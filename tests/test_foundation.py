@@ -151,10 +151,11 @@ CCPP_ROSDEP = ROOT / 'rosdep' / 'ccpp.yaml'
 PACKAGES = ['ccpp_common', 'ccpp_planner', 'ccpp_learning', 'ccpp_perception', 'ccpp_sim',
             'ccpp_bringup']
 # What runs on the robot; training, benchmarking, plotting and tool libraries stay out of it.
+# elkai (LKH-3) is not among them: the known-tour planner solves its tours with it on the robot.
 ROBOT_PACKAGES = ['ccpp_common', 'ccpp_planner', 'ccpp_perception']
 TOOL_ONLY_KEYS = {'python3-matplotlib', 'python3-tqdm', 'python3-gymnasium-pip',
-                  'python3-tensorboard-pip', 'python3-open3d-pip', 'python3-elkai-pip',
-                  'python3-flask', 'python3-ray-pip'}
+                  'python3-tensorboard-pip', 'python3-open3d-pip', 'python3-flask',
+                  'python3-ray-pip'}
 
 
 def runtime_imports(package: str) -> set:

@@ -66,6 +66,10 @@ class KnownTourPlanner(Policy):
             raise ValueError(f'known-tour horizon must be at least 1 cell, not {horizon}')
         if trials < 1:
             raise ValueError(f'known-tour trials must be at least 1, not {trials}')
+        try:
+            import elkai  # noqa: F401  (LKH-3; checked here so a node fails at start, not mid-run)
+        except ImportError as error:
+            raise RuntimeError(f'known-tour needs the elkai package (pip install elkai): {error}')
         self.horizon, self.trials, self.seed = horizon, trials, seed + 1  # LKH's seed is >= 1
         self.route: List[Cell] = []
 
