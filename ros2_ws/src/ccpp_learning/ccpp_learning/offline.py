@@ -13,14 +13,13 @@ planner shares.
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
-from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
 
 from ccpp_planner.game.coverage_game import reachable_cells
 from ccpp_planner.game.grid import Cell
 from ccpp_planner.game.maps import Episode
 from ccpp_planner.game.search import action_towards
-from ccpp_planner.game.tsp import solve_open_path
+from ccpp_planner.game.tsp import grid_graph, solve_open_path
 from ccpp_planner.policies.base import Policy
 
 
@@ -31,15 +30,7 @@ def grid_distances(cells: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     `cells` (N, 2) must be one connected free area. scipy's compiled breadth-first search
     (unweighted Dijkstra) over a sparse grid graph: a 64 x 64 garden takes about a second.
     """
-    index = {(int(r), int(c)): i for i, (r, c) in enumerate(cells)}
-    rows, cols = [], []
-    for i, (r, c) in enumerate(cells.tolist()):
-        for d_row, d_col in ((0, 1), (1, 0)):
-            j = index.get((r + d_row, c + d_col))
-            if j is not None:
-                rows += [i, j]
-                cols += [j, i]
-    graph = csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(len(cells), len(cells)))
+    graph = grid_graph(cells)
     distances, predecessors = shortest_path(graph, method='D', unweighted=True,
                                             return_predecessors=True)
     if np.isinf(distances).any():

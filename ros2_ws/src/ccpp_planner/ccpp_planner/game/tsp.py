@@ -9,6 +9,27 @@ import io
 from typing import List
 
 import numpy as np
+from scipy.sparse import csr_matrix
+
+
+def grid_graph(cells: np.ndarray) -> csr_matrix:
+    """Return the 4-connected graph of `cells` (N, 2), unit edges, nodes in the order given.
+
+    The graph both tours' shortest paths run on (scipy.sparse.csgraph.shortest_path).
+    """
+    cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    shape = tuple(cells.max(axis=0) + 2) if len(cells) else (1, 1)
+    index = np.full(shape, -1, dtype=np.int64)
+    index[cells[:, 0], cells[:, 1]] = np.arange(len(cells))
+    sources, targets = [], []
+    for step in ((0, 1), (1, 0)):
+        onward = index[cells[:, 0] + step[0], cells[:, 1] + step[1]]  # the padding row is -1
+        both = onward >= 0
+        sources.append(np.flatnonzero(both))
+        targets.append(onward[both])
+    a, b = np.concatenate(sources), np.concatenate(targets)
+    return csr_matrix((np.ones(2 * len(a)), (np.concatenate([a, b]), np.concatenate([b, a]))),
+                      shape=(len(cells), len(cells)))
 
 
 def solve_open_path(distances: np.ndarray, start: int, seconds: float, seed: int = 1,

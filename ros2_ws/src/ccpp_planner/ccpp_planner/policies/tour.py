@@ -13,20 +13,19 @@ and the first city can swing between two sides of it, so the robot dithers on th
 
 The horizon matters too. With 40 cells the tour spans a thin band of the known map and leaves
 ragged edges behind on open lawns; with 160 it is the strongest planner here on cluttered floors
-and near warnsdorff-bt on lawns (docs/benchmark.md, "known-tour"). It uses only what the robot
-knows; a plan takes tens of milliseconds and comes once per target.
+and still behind warnsdorff-bt on lawns (docs/benchmark.md, "known-tour"). It uses only what
+the robot knows; a plan takes tens of milliseconds and comes once per target.
 """
 
 from collections import deque
 from typing import Dict, List, Optional
 
 import numpy as np
-from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
 
 from ccpp_planner.game.grid import ACTION_STEPS, Cell, FREE, VISITED
 from ccpp_planner.game.search import action_towards, route_still_valid
-from ccpp_planner.game.tsp import solve_open_path
+from ccpp_planner.game.tsp import grid_graph, solve_open_path
 from ccpp_planner.policies.base import Policy
 
 STEPS = [tuple(step) for step in ACTION_STEPS.tolist()]
@@ -35,26 +34,14 @@ STEPS = [tuple(step) for step in ACTION_STEPS.tolist()]
 def known_distances(traversable: np.ndarray, cities: List[Cell]) -> np.ndarray:
     """Return the shortest 4-connected path lengths between `cities` over `traversable` cells.
 
-    scipy's compiled breadth-first search (unweighted Dijkstra) from each city: a plan's 41
-    cities on a 64 x 64 map take a few milliseconds.
+    scipy's compiled breadth-first search (unweighted Dijkstra) from each city: a plan's 161
+    cities on a 64 x 64 map take tens of milliseconds.
     """
-    rows, cols = traversable.shape
     cells = np.argwhere(traversable)
-    index = np.full((rows, cols), -1, dtype=np.int64)
+    index = np.full(traversable.shape, -1, dtype=np.int64)
     index[cells[:, 0], cells[:, 1]] = np.arange(len(cells))
-    sources, targets = [], []
-    for step in ((0, 1), (1, 0)):
-        onward = cells + np.asarray(step)
-        inside = (onward[:, 0] < rows) & (onward[:, 1] < cols)
-        here, there = cells[inside], onward[inside]
-        both = traversable[there[:, 0], there[:, 1]]
-        sources.append(index[here[both, 0], here[both, 1]])
-        targets.append(index[there[both, 0], there[both, 1]])
-    a, b = np.concatenate(sources), np.concatenate(targets)
-    graph = csr_matrix((np.ones(2 * len(a)), (np.concatenate([a, b]), np.concatenate([b, a]))),
-                       shape=(len(cells), len(cells)))
     city_index = [int(index[city]) for city in cities]
-    distances = shortest_path(graph, method='D', unweighted=True, indices=city_index)
+    distances = shortest_path(grid_graph(cells), method='D', unweighted=True, indices=city_index)
     return np.round(distances[:, city_index]).astype(np.int64)
 
 
@@ -110,8 +97,8 @@ class KnownTourPlanner(Policy):
         target = nearest[0]
         if len(nearest) > 1:
             cities = [robot] + nearest
-            # Capped by trials, not by time, so the route is the same on any machine; the second
-            # is only a guard.
+            # Capped by trials, not by time, so the route is the same on any machine; the 1 s
+            # time limit is only a guard.
             order = solve_open_path(known_distances(traversable, cities), 0, 1.0, self.seed,
                                     self.trials)
             target = cities[order[1]]
