@@ -47,8 +47,9 @@ from ccpp_learning.run_files import append_row, parse_config
 from ccpp_learning.teachers import (make_teacher, RolloutTeacher, rule_for, teacher_for,
                                     TieBreakTeacher)
 from ccpp_planner.dqn.networks import make_network
-from ccpp_planner.dqn.observation import MultiScaleObservation
-from ccpp_planner.dqn.policy_file import export_policy
+from ccpp_planner.dqn.observation import (make_observation, MultiScaleObservation, ObservationSpec,
+                                          TourObservation)
+from ccpp_planner.dqn.policy_file import export_policy, load_policy, policy_weights
 from ccpp_planner.game.coverage_game import CoverageGames
 from ccpp_planner.game.maps import Episode, parse_map_spec
 from ccpp_planner.game.search import blocked_moves
@@ -107,6 +108,44 @@ class ScaleConfig:
     regret_repeat: int = 2
     "Times each regret round's departures are repeated among the labels."
     regret_epochs: int = 3
+    observation: int = 3
+    ('ccpp observation version of the network: 3 (the known map at four scales) or 4 (v3 plus '
+     "the first move towards a known-tour plan's target, ccpp_planner.dqn.observation).")
+    warm_start: str = ''
+    ("A policy file (ccpp v3 or v4) whose weights become round 0 in place of warnsdorff-bt's "
+     'labels; the weights of features it lacks start at zero, so round 0 plays as it does. '
+     'Empty: round 0 is labelled.')
+
+
+def scale_spec(version: int) -> ObservationSpec:
+    """Return the spec of a ccpp-train-scale network of observation `version` (3 or 4)."""
+    if version == 3:
+        return MultiScaleObservation().spec
+    if version == 4:
+        return TourObservation().spec
+    raise SystemExit(f'--observation {version}: ccpp-train-scale trains v3 or v4')
+
+
+def warm_network(model: Path, spec: ObservationSpec):
+    """Return a network of `spec` holding the weights of the policy file `model`.
+
+    The trunk's first layer reads the planes, then the features; features `spec` has beyond the
+    file's (v4's tour move, read by a v3 file) get zero weights, so the network's Q-values are
+    the file's in every state.
+    """
+    _, source_spec, sidecar = load_policy(model)
+    if (source_spec.preset, source_spec.planes, source_spec.height) != (
+            spec.preset, spec.planes, spec.height) or source_spec.features > spec.features:
+        raise SystemExit(f'--warm-start {model}: its observation {source_spec.to_json()} does '
+                         f'not extend to {spec.to_json()}')
+    source = make_network(source_spec, int(sidecar.get('members', 1)))
+    weights = policy_weights(model, source)
+    network = make_network(spec)
+    extra = spec.features - source_spec.features
+    first = weights['trunk.0.weight']
+    weights['trunk.0.weight'] = torch.cat([first, torch.zeros(first.shape[0], extra)], dim=1)
+    network.load_state_dict(weights)
+    return network
 
 
 def round_episodes(config: ScaleConfig, round_index: int) -> List[Episode]:
@@ -131,14 +170,15 @@ def teacher_scores(teacher, known: np.ndarray, robot, left: int) -> np.ndarray:
 
 def label_share(model: Optional[str], episodes: Sequence[Episode], explore: float,
                 seeds: Sequence[int], teacher_name: str = 'privileged-rollout',
-                tie_rule: str = '') -> Labels:
+                tie_rule: str = '', version: int = 3) -> Labels:
     """Play `episodes` and label every state with the privileged teacher's move scores.
 
     The driver is dqn+safety of `model`, or warnsdorff-bt when `model` is None; `tie_rule` names
     the rule file of a teacher that takes one (warnsdorff-learned), per family (`rule_for`).
+    The states are the driver's own observations (of observation `version` without a model).
     """
     torch.set_num_threads(1)
-    observation = MultiScaleObservation()
+    observation = make_observation(scale_spec(version))
     planes_out: List[np.ndarray] = []
     features_out: List[np.ndarray] = []
     scores_out: List[np.ndarray] = []
@@ -148,27 +188,36 @@ def label_share(model: Optional[str], episodes: Sequence[Episode], explore: floa
                   else make_policy('warnsdorff-bt'))
         name = teacher_for(teacher_name, episode.obstacles.shape, episode.map_id)
         rule = rule_for(tie_rule, episode.map_id)
-        teacher = (RolloutTeacher(episode.obstacles) if name == 'privileged-rollout'
-                   else TieBreakTeacher(episode.obstacles) if name == 'privileged-ties'
-                   else make_teacher(name, rule))
         rows, cols = episode.obstacles.shape
         game = CoverageGames(1, rows, cols)
         game.reset_game(0, episode.obstacles, episode.start, episode.budget)
         start = tuple(int(v) for v in game.robot[0])
         driver.reset(game.known[0], start, episode.budget)
-        teacher.reset(game.known[0], start, episode.budget)
         observation.reset([0])
+        # The driver's own observation where it has one: each v4 observation plans a tour.
+        seen = driver.observation if model else observation
+        teacher = (RolloutTeacher(episode.obstacles) if name == 'privileged-rollout'
+                   else TieBreakTeacher(episode.obstacles) if name == 'privileged-ties'
+                   # known-tour's move is the v4 feature's: its planner teaches, one plan a state
+                   else seen.tour(0) if name == 'known-tour' and isinstance(seen, TourObservation)
+                   else make_teacher(name, rule))
+        teacher.reset(game.known[0], start, episode.budget)
 
         def decide(live: np.ndarray) -> np.ndarray:
             known, left = game.known[0], int(game.budget_left[0])
             robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
-            planes, features = observation.build(known[None], game.robot[:1].copy(),
-                                                 np.array([left]))
-            planes_out.append(planes[0])
-            features_out.append(features[0])
+            if model:
+                planes, features, q = driver.observe(known, robot, left)
+                chosen = driver.decide(q, known, robot)
+            else:
+                built = observation.build(known[None], game.robot[:1].copy(), np.array([left]))
+                planes, features = built[0][0], built[1][0]
+                chosen = driver.act(known, robot, left)
+            planes_out.append(planes)
+            features_out.append(features)
             scores = teacher_scores(teacher, known, robot, left)
             scores_out.append(scores.astype(np.float32))
-            action = noisy(driver.act(known, robot, left), driver, known, robot, rng, explore)
+            action = noisy(chosen, driver, known, robot, rng, explore)
             if not isinstance(teacher, RolloutTeacher) and scores[action] != 1.0:
                 teacher.moved(action)  # the robot went elsewhere: the planner's plans follow it
             return np.array([action])
@@ -178,12 +227,13 @@ def label_share(model: Optional[str], episodes: Sequence[Episode], explore: floa
 
 def label_round(model: Optional[Path], episodes: List[Episode], explore: float, jobs: int,
                 seed: int, ray: Optional[str] = None,
-                teacher: str = 'privileged-rollout', tie_rule: str = '') -> Labels:
+                teacher: str = 'privileged-rollout', tie_rule: str = '',
+                version: int = 3) -> Labels:
     """Label `episodes`, split over `jobs` processes; the same set of labels for any split."""
     seeds = [seed * 100_003 + index for index in range(len(episodes))]
     # Interleaved shares: the large maps are spread over the processes.
     shares = [(str(model) if model else None, episodes[j::jobs], explore, seeds[j::jobs],
-               teacher, tie_rule)
+               teacher, tie_rule, version)
               for j in range(jobs) if episodes[j::jobs]]
     fanout = FanOut(len(shares), ray)
     try:
@@ -205,6 +255,9 @@ def evaluate(model: Path, episodes: Sequence[Episode]) -> Tuple[float, float, fl
 
 def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
     """Run (or resume) the rounds; return the exported best policy."""
+    if regret_rounds(config) and config.observation != 3:
+        raise SystemExit('--regret-games: regret rounds label v3 observations only '
+                         '(ccpp_learning.regret); leave --observation at 3')
     if regret_rounds(config) and 'privileged' in config.teacher:
         raise SystemExit(f'--regret-games: the teacher plays on from both moves, so it must be a '
                          f'registered planner, not {config.teacher}')
@@ -212,11 +265,19 @@ def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
     run_dir.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(config.seed)
     torch.set_num_threads(1)
-    spec = MultiScaleObservation().spec
+    spec = scale_spec(config.observation)
     network = make_network(spec)
     held_out = list(parse_map_spec(f'garden:{config.eval_maps}:500:32'))
     log_path = run_dir / 'rounds.csv'
     done = sorted(int(p.stem.split('-')[1]) for p in run_dir.glob('network-*.pt'))
+    if config.warm_start and not done:
+        torch.save(warm_network(Path(config.warm_start), spec).state_dict(),
+                   run_dir / 'network-0.pt')
+        empty = (np.zeros((0, spec.planes, spec.height, spec.width), np.uint8),
+                 np.zeros((0, spec.features), np.float32), np.zeros((0, 4), np.float32))
+        save_labels(run_dir / 'labels-0.npz', empty)
+        print(f'round 0 is {config.warm_start}, warm-started')
+        done = [0]
     labels: List[Labels] = []
     for index in done:
         labels.append(load_labels(run_dir / f'labels-{index}.npz'))
@@ -234,7 +295,7 @@ def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
                 model = export_policy(network, spec, Path(folder) / 'student.pt')
             new = label_round(model, episodes, config.explore if model else 0.0, config.jobs,
                               config.seed + round_index, config.ray or None, config.teacher,
-                              config.tie_rule)
+                              config.tie_rule, config.observation)
         save_labels(run_dir / f'labels-{round_index}.npz', new)
         # Before training on them: how well the network imitates its teacher on states it has
         # not seen, its own (the training agreement below is on labels it has just fitted).
@@ -338,7 +399,7 @@ def train_regret(config: ScaleConfig, run_dir: Path, held_out: List[Episode],
 
     `dagger` holds the labels of the DAgger rounds, in order.
     """
-    spec = MultiScaleObservation().spec
+    spec = scale_spec(config.observation)
     start = config.regret_start if config.regret_start >= 0 else best_round(run_dir)
     if start >= len(dagger):
         raise SystemExit(f'--regret-start {start}: the run has {len(dagger)} DAgger rounds')

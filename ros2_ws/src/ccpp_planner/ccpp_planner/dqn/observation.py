@@ -6,13 +6,18 @@
   of 1, 3, 9 and 27 cells a side around the robot, so that the coarsest sees a 297-cell square,
   the whole of a 64 x 64 area from any cell; each block holds the fraction of its cells that are
   obstacle or outside, free unvisited, visited, unknown and frontier. Plus `EgocentricFeatures`.
+* ``ccpp`` v4 (opt-in, `TourObservation`) — v3 plus four features: the first move towards the
+  target of a `known-tour` plan of the known map (`ccpp_planner.policies.tour`), so a network can
+  follow a tour of what the robot knows where that pays (cluttered floors) and its own judgement
+  where it does not (open lawns). Each build plans with LKH-3 when the held target is reached:
+  tens of milliseconds, not the fraction of a millisecond of v3.
 * ``ccpp`` v2 — a single (2k+1)^2 window of the known map centred on the robot (obstacle or
   outside, free unvisited, visited, unknown), plus the named features of `EgocentricFeatures`.
   The models trained on 10 x 10 games (`ccpp_dqn.pt`) use it; they still load.
 """
 
 from dataclasses import dataclass
-from typing import Dict, Sequence, Tuple
+from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 
@@ -22,7 +27,7 @@ from ccpp_planner.game.search import blocked_moves, onward_degree, path_to_neare
 # Bumped whenever a preset's observation changes: the version this code builds for new networks,
 # and the versions it still reads (a policy file of any other version is refused).
 OBSERVATION_VERSIONS = {'ccpp': 3, 'thesis': 1}
-SUPPORTED_VERSIONS = {'ccpp': (2, 3), 'thesis': (1,)}
+SUPPORTED_VERSIONS = {'ccpp': (2, 3, 4), 'thesis': (1,)}
 
 
 @dataclass
@@ -68,6 +73,11 @@ class EgocentricFeatures:
     ONWARD_DEGREE = slice(26, 30)
     "Per move onto an unvisited cell, that cell's Warnsdorff degree / 3."
     COUNT = 30
+    'Features of v2 and v3.'
+    TOUR_FIRST_MOVE = slice(30, 34)
+    "v4 only: one-hot first move towards known-tour's held target (all zero when none is left)."
+    TOUR_COUNT = 34
+    'Features of v4.'
 
 
 class EgocentricObservation:
@@ -240,6 +250,50 @@ class MultiScaleObservation(EgocentricObservation):
                 np.sqrt(np.minimum(fractions, 1.0)) * self.PLANE_SCALE)
 
 
+class TourObservation(MultiScaleObservation):
+    """The ccpp preset v4: v3 plus the first move towards a known-tour plan's held target.
+
+    Each game keeps its own `KnownTourPlanner` (horizon `TOUR_HORIZON`), asked in every build
+    what it would do: it plans when its target is reached or its route is void, the robot having
+    gone elsewhere included, so the feature always points along a tour of what the robot knows
+    from where it is. The planner is the registered `known-tour` itself, so the feature is the
+    move that planner would make in the same game.
+    """
+
+    TOUR_HORIZON = 160
+    FEATURES = EgocentricFeatures.TOUR_COUNT
+
+    def __init__(self, window_radius: int = 5, budget_scale: float = 150.0) -> None:
+        super().__init__(window_radius, budget_scale)
+        side = 2 * window_radius + 1
+        self.spec = ObservationSpec('ccpp', self.PLANES, side, side, self.FEATURES, version=4)
+        self.tours: List = []
+
+    def tour(self, game: int):
+        """Return the known-tour planner of `game` (made on first use)."""
+        from ccpp_planner.policies.tour import KnownTourPlanner  # the policies import this module
+        while len(self.tours) <= game:
+            self.tours.append(KnownTourPlanner(horizon=self.TOUR_HORIZON))
+        return self.tours[game]
+
+    def reset(self, games: Sequence[int]) -> None:
+        super().reset(games)
+        for game in games:
+            if game < len(self.tours):
+                self.tours[game].route = []
+
+    def build(self, known: np.ndarray, robot: np.ndarray,
+              budget_left: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        planes, features = super().build(known, robot, budget_left)
+        for game in range(len(robot)):
+            planner = self.tour(game)
+            cell = (int(robot[game][0]), int(robot[game][1]))
+            action = planner.act(known[game], cell, int(budget_left[game]))
+            if planner.route:  # empty: nothing unvisited is in reach
+                features[game, EgocentricFeatures.TOUR_FIRST_MOVE.start + action] = 1.0
+        return planes, features
+
+
 class ThesisObservation:
     """The thesis preset's observation: obstacle, coverage and robot planes, 4 frames stacked."""
 
@@ -280,6 +334,8 @@ class ThesisObservation:
 
 def make_observation(spec: ObservationSpec, batch: int = 1):
     """Return the observation builder that produces `spec` (its preset and version)."""
+    if spec.preset == 'ccpp' and spec.version == 4:
+        return TourObservation(window_radius=(spec.height - 1) // 2)
     if spec.preset == 'ccpp' and spec.version == 3:
         return MultiScaleObservation(window_radius=(spec.height - 1) // 2)
     if spec.preset == 'ccpp' and spec.version == 2:
