@@ -204,3 +204,39 @@ def test_each_regret_round_plays_its_own_families_and_the_last_list_the_rest():
         e.map_id for e in regret_episodes(config, 2)]
     with pytest.raises(SystemExit, match='no family'):
         regret_episodes(ScaleConfig(regret_games='2', regret_families=';'), 0)
+
+
+def test_a_v4_run_warm_started_from_v3_begins_as_v3_and_learns_the_tour_move(tmp_path):
+    from ccpp_planner.dqn.observation import EgocentricFeatures
+    from ccpp_planner.policies.dqn import default_model
+    v3 = default_model().parent / 'ccpp_v3_scale.pt'
+    assert main(['--run-name', 'warm', '--runs', str(tmp_path), '--rounds', '2', '--games', '2',
+                 '--families', 'rooms:12', '--eval-maps', '1', '--epochs', '1',
+                 '--observation', '4', '--warm-start', str(v3), '--teacher', 'known-tour']) == 0
+    run = tmp_path / 'warm'
+    # Round 0 is v3 itself: the tour move it cannot read has zero weight.
+    v3_module, v3_spec, _ = load_policy(v3)
+    _, spec, sidecar = load_policy(run / 'policy.pt')
+    assert (spec.version, spec.features) == (4, 34) and sidecar['round'] == 1
+    network = make_network(spec)
+    network.load_state_dict(torch.load(run / 'network-0.pt'))
+    planes = torch.rand(8, spec.planes, spec.height, spec.width) * 255
+    features = torch.rand(8, spec.features)
+    with torch.no_grad():
+        assert torch.allclose(network.eval()(planes, features),
+                              v3_module(planes, features[:, :v3_spec.features]), atol=1e-5)
+    with open(run / 'rounds.csv') as stream:
+        assert [int(row['round']) for row in csv.DictReader(stream)] == [1]
+    # Round 1's labels: known-tour teaches, and its move is the one its feature shows.
+    _, features, scores = load_labels(run / 'labels-1.npz')
+    tour = features[:, EgocentricFeatures.TOUR_FIRST_MOVE]
+    assert len(scores) > 50 and (tour.sum(axis=1) == 1).all()
+    assert (scores == 1.0).sum(axis=1).tolist() == [1] * len(scores)
+    assert (np.argmax(scores == 1.0, axis=1) == np.argmax(tour, axis=1)).all()
+
+
+def test_a_warm_start_from_a_file_of_another_layout_is_refused(tmp_path):
+    from ccpp_planner.policies.dqn import default_model
+    with pytest.raises(SystemExit, match='does not extend'):
+        main(['--run-name', 'bad', '--runs', str(tmp_path), '--rounds', '1',
+              '--warm-start', str(default_model().parent / 'ccpp_dqn.pt'), '--observation', '4'])

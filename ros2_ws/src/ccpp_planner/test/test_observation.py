@@ -96,3 +96,56 @@ def test_a_policy_file_of_an_observation_version_this_code_does_not_build_is_ref
     with pytest.raises(PolicyFileError, match='v9 is not one this code builds'):
         load_policy(path)
     assert ObservationSpec('ccpp', 4, 11, 11, 30, version=2).version == 2
+
+
+def test_v4_is_v3_plus_the_move_known_tour_would_make_in_the_same_game():
+    from ccpp_planner.dqn.observation import EgocentricFeatures, TourObservation
+    from ccpp_planner.game.coverage_game import CoverageGames
+    from ccpp_planner.game.maps import parse_map_spec
+    from ccpp_planner.policies.registry import make_policy
+    episode = next(iter(parse_map_spec('rooms:1:5:20')))
+    game = CoverageGames(1, *episode.obstacles.shape)
+    game.reset_game(0, episode.obstacles, episode.start, episode.budget)
+    v3, v4 = MultiScaleObservation(), TourObservation()
+    assert (v4.spec.version, v4.spec.features) == (4, 34) and v4.spec.planes == v3.spec.planes
+    tour = make_policy('known-tour')
+    start = (int(game.robot[0, 0]), int(game.robot[0, 1]))
+    tour.reset(game.known[0], start, episode.budget)
+    for _ in range(60):  # the robot follows the tour's own moves
+        planes3, features3 = v3.build(game.known, game.robot, game.budget_left)
+        planes4, features4 = v4.build(game.known, game.robot, game.budget_left)
+        assert (planes3 == planes4).all() and (features3 == features4[:, :30]).all()
+        robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
+        move = tour.act(game.known[0], robot, int(game.budget_left[0]))
+        one_hot = features4[0, EgocentricFeatures.TOUR_FIRST_MOVE]
+        assert one_hot.sum() == 1 and one_hot[move] == 1
+        game.step(np.array([move]))
+    # Moved against the tour, the feature plans afresh from where the robot stands.
+    from ccpp_planner.game.search import blocked_moves
+    robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
+    toured = tour.act(game.known[0], robot, int(game.budget_left[0]))
+    against = next(a for a in range(4)
+                   if a != toured and not blocked_moves(game.known[0], robot)[a])
+    v4.build(game.known, game.robot, game.budget_left)
+    game.step(np.array([against]))
+    robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
+    fresh = make_policy('known-tour')
+    fresh.reset(game.known[0], robot, int(game.budget_left[0]))
+    _, features = v4.build(game.known, game.robot, game.budget_left)
+    assert features[0, 30 + fresh.act(game.known[0], robot, int(game.budget_left[0]))] == 1
+
+
+def test_v4_holds_no_tour_move_when_nothing_is_left_to_cover():
+    from ccpp_planner.dqn.observation import TourObservation
+    known = np.full((8, 8), VISITED, dtype=np.uint8)
+    known[0, :] = OBSTACLE
+    planes, features = TourObservation().build(known[None], np.array([[4, 4]]), np.array([10]))
+    assert features.shape == (1, 34) and features[0, 30:].sum() == 0
+
+
+def test_a_v4_network_exports_loads_and_builds_its_own_observation(tmp_path):
+    from ccpp_planner.dqn.observation import TourObservation
+    spec = TourObservation().spec
+    path = export_policy(make_network(spec), spec, tmp_path / 'v4.pt')
+    _, loaded, _ = load_policy(path)
+    assert loaded == spec and isinstance(make_observation(loaded), TourObservation)
