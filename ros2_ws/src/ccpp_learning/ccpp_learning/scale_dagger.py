@@ -1,4 +1,4 @@
-"""ccpp-train-scale: the multi-scale (ccpp v3) network, by DAgger over areas of mixed size.
+"""ccpp-train-scale: the multi-scale network (ccpp v3 or v4), by DAgger over areas of mixed size.
 
     ccpp-train-scale --run-name scale --rounds 6 --games 48 --jobs 2
 
@@ -53,6 +53,7 @@ from ccpp_planner.dqn.policy_file import export_policy, load_policy, policy_weig
 from ccpp_planner.game.coverage_game import CoverageGames
 from ccpp_planner.game.maps import Episode, parse_map_spec
 from ccpp_planner.game.search import blocked_moves
+from ccpp_planner.policies.dqn import model_set
 from ccpp_planner.policies.play import play_episode, play_games
 from ccpp_planner.policies.registry import make_policy
 
@@ -112,9 +113,9 @@ class ScaleConfig:
     ('ccpp observation version of the network: 3 (the known map at four scales) or 4 (v3 plus '
      "the first move towards a known-tour plan's target, ccpp_planner.dqn.observation).")
     warm_start: str = ''
-    ("A policy file (ccpp v3 or v4) whose weights become round 0 in place of warnsdorff-bt's "
-     'labels; the weights of features it lacks start at zero, so round 0 plays as it does. '
-     'Empty: round 0 is labelled.')
+    ('A policy file (ccpp v3 or v4; a bare name is a shipped model) whose weights become round 0 '
+     "in place of warnsdorff-bt's labels; the weights of features it lacks start at zero, so "
+     'round 0 plays as it does. Empty: round 0 is labelled.')
 
 
 def scale_spec(version: int) -> ObservationSpec:
@@ -271,7 +272,8 @@ def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
     log_path = run_dir / 'rounds.csv'
     done = sorted(int(p.stem.split('-')[1]) for p in run_dir.glob('network-*.pt'))
     if config.warm_start and not done:
-        torch.save(warm_network(Path(config.warm_start), spec).state_dict(),
+        # A bare name that is not a file here is a shipped model (ccpp_v3_scale.pt).
+        torch.save(warm_network(model_set(config.warm_start)[-1][1], spec).state_dict(),
                    run_dir / 'network-0.pt')
         empty = (np.zeros((0, spec.planes, spec.height, spec.width), np.uint8),
                  np.zeros((0, spec.features), np.float32), np.zeros((0, 4), np.float32))

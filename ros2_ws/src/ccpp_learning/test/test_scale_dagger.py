@@ -212,7 +212,8 @@ def test_a_v4_run_warm_started_from_v3_begins_as_v3_and_learns_the_tour_move(tmp
     v3 = default_model().parent / 'ccpp_v3_scale.pt'
     assert main(['--run-name', 'warm', '--runs', str(tmp_path), '--rounds', '2', '--games', '2',
                  '--families', 'rooms:12', '--eval-maps', '1', '--epochs', '1',
-                 '--observation', '4', '--warm-start', str(v3), '--teacher', 'known-tour']) == 0
+                 '--observation', '4', '--warm-start', 'ccpp_v3_scale.pt',
+                 '--teacher', 'known-tour']) == 0
     run = tmp_path / 'warm'
     # Round 0 is v3 itself: the tour move it cannot read has zero weight.
     v3_module, v3_spec, _ = load_policy(v3)
