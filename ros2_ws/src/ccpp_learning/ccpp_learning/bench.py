@@ -170,7 +170,7 @@ def parse_arguments(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser.add_argument('--seed', type=int, default=0, help='seed of the stochastic policies')
     parser.add_argument('--out', type=Path, help='write results.json, results.md and PNGs here')
     parser.add_argument('--examples', type=int, default=3,
-                        help='episodes drawn in trajectories.png (default 3)')
+                        help='episodes drawn in trajectories.png (default 3; 0: no drawing)')
     parser.add_argument('--curve-budgets', default='20,40,60,80,100,120,150',
                         help='budgets of the coverage-vs-budget curve (empty: no curve)')
     parser.add_argument('--curve-maps', type=int, default=100,
@@ -310,8 +310,9 @@ def report(args: argparse.Namespace, episodes: List[Episode], rewards: RewardCon
                 curves[name] = [float(np.mean([r.coverage for r in player.play(
                     name, policy, curve_episodes, b)])) for b in budgets]
             plot_coverage_vs_budget(args.out / 'coverage_vs_budget.png', budgets, curves)
-        plot_trajectories(args.out / 'trajectories.png', episodes[:args.examples],
-                          {name: results[name][:args.examples] for name in names})
+        if args.examples > 0:
+            plot_trajectories(args.out / 'trajectories.png', episodes[:args.examples],
+                              {name: results[name][:args.examples] for name in names})
         document = {
             'format_version': RESULTS_VERSION,
             'command': 'ccpp-bench ' + ' '.join(args.argv),

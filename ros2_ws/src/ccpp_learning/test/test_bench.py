@@ -69,3 +69,12 @@ def test_games_split_over_processes_give_the_results_of_one_process(tmp_path):
     assert outcomes[0] == outcomes[1]
     with pytest.raises(SystemExit):
         main(['--jobs', '0'])
+
+
+def test_no_examples_writes_the_results_without_a_drawing(tmp_path):
+    code = main(['--maps', 'thesis:4:9', '--policies', 'greedy', '--curve-budgets', '',
+                 '--examples', '0', '--out', str(tmp_path)])
+    assert code == 0
+    document = json.loads((tmp_path / 'results.json').read_text())
+    assert len(document['episodes']['greedy']) == 4
+    assert not (tmp_path / 'trajectories.png').exists()
