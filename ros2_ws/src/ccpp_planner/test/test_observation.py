@@ -149,3 +149,15 @@ def test_a_v4_network_exports_loads_and_builds_its_own_observation(tmp_path):
     path = export_policy(make_network(spec), spec, tmp_path / 'v4.pt')
     _, loaded, _ = load_policy(path)
     assert loaded == spec and isinstance(make_observation(loaded), TourObservation)
+
+
+def test_the_kept_v4_network_loads_by_its_bare_name_and_covers_a_room_floor():
+    from ccpp_planner.dqn.observation import TourObservation
+    from ccpp_planner.game.maps import parse_map_spec
+    from ccpp_planner.policies.registry import make_policy
+    from ccpp_planner.policies.play import play_episode
+    policy = make_policy('dqn+safety', model='ccpp_v4_tour.pt')
+    assert isinstance(policy.observation, TourObservation)
+    episode, = parse_map_spec('rooms:1:3:20')
+    result = play_episode(policy, episode)
+    assert result.complete and result.coverage == 1.0
