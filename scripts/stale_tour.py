@@ -21,7 +21,7 @@ present map.
 import argparse
 from pathlib import Path
 import time
-from typing import Dict, Optional
+from typing import Optional
 
 import numpy as np
 
@@ -34,7 +34,6 @@ from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.tour import KnownTourPlanner
 
 BASEMENT = Path('ros2_ws/src/ccpp_planner/scenarios/basement.yaml')
-FIRST_MOVE = observation.EgocentricFeatures.TOUR_FIRST_MOVE
 
 
 def one_decision_late(previous: Optional[np.ndarray], known: np.ndarray, robot) -> np.ndarray:
@@ -48,9 +47,13 @@ def one_decision_late(previous: Optional[np.ndarray], known: np.ndarray, robot) 
 class LateKnownTour(KnownTourPlanner):
     """known-tour planning on the previous decision's known map."""
 
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.previous: Optional[np.ndarray] = None
+
     def reset(self, known, robot, budget_left):
         super().reset(known, robot, budget_left)
-        self.previous: Optional[np.ndarray] = None
+        self.previous = None
 
     def act(self, known, robot, budget_left):
         seen = one_decision_late(self.previous, known, robot)
@@ -58,28 +61,11 @@ class LateKnownTour(KnownTourPlanner):
         return super().act(seen, robot, budget_left)
 
 
-def late_build(self, known, robot, budget_left):
-    """TourObservation.build with the tour planned one decision late."""
-    planes, features = observation.MultiScaleObservation.build(self, known, robot, budget_left)
-    previous: Dict[int, np.ndarray] = self.__dict__.setdefault('previous', {})
-    for game in range(len(robot)):
-        planner = self.tour(game)
-        cell = (int(robot[game][0]), int(robot[game][1]))
-        action = planner.act(one_decision_late(previous.get(game), known[game], cell), cell,
-                             int(budget_left[game]))
-        if planner.route:
-            features[game, FIRST_MOVE.start + action] = 1.0
-        previous[game] = known[game].copy()
-    return planes, features
-
-
-def late_reset(self, games):
-    """TourObservation.reset that forgets the previous maps too."""
-    observation.MultiScaleObservation.reset(self, games)
-    for game in games:
-        if game < len(self.tours):
-            self.tours[game].route = []
-        self.__dict__.get('previous', {}).pop(game, None)
+def late_tour(self, game: int) -> LateKnownTour:
+    """TourObservation.tour with late planners: the v4 feature is then planned late too."""
+    while len(self.tours) <= game:
+        self.tours.append(LateKnownTour(horizon=self.TOUR_HORIZON))
+    return self.tours[game]
 
 
 def main() -> None:
@@ -92,9 +78,9 @@ def main() -> None:
     if args.policy == 'dqn+safety' and not args.model:
         parser.error('dqn+safety needs --model (a ccpp v4 network)')
     if not args.fresh:
-        # Only this process: the study swaps the v4 observation's plan for the late one.
-        observation.TourObservation.build = late_build  # type: ignore[method-assign]
-        observation.TourObservation.reset = late_reset  # type: ignore[method-assign]
+        # Only this process: the v4 observation's planners become late ones (a fresh policy,
+        # so fresh planners, each game).
+        observation.TourObservation.tour = late_tour  # type: ignore[method-assign]
     episodes = (load_scenarios(BASEMENT, 0.5) if args.maps == 'basement'
                 else parse_map_spec(args.maps))
     began = time.time()

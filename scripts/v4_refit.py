@@ -1,8 +1,8 @@
 """Refit a ccpp v4 network on a finished ccpp-train-scale run's labels, without new labels.
 
-Two ways to keep v3's lawns while learning the tour's move on floors, tried on scale-v4d
-(docs/benchmark.md section 1b, "Tried after it: a lower learning rate, and v3 frozen under an
-adapter"):
+Three ways to keep v3's lawns while learning the tour's move on floors, tried on scale-v4d
+(docs/benchmark.md section 1b, "Tried after it: the escape, a lower rate, v3 under an adapter, a
+blend of v3 and v4"):
 
     python scripts/v4_refit.py lower-rate --run runs/scale-v4d --start 3 --rounds 1,2,3,4 \
         --learning-rate 1e-4 --epochs 2 --out runs/v4-lowlr
@@ -25,13 +25,12 @@ A study script, not a command of the suite: no refit and no blend was shipped.
 
 import argparse
 from pathlib import Path
-import time
 
 import numpy as np
 import torch
 from torch import nn
 
-from ccpp_learning.dagger import agreement, fine_tune, load_labels, set_margin_loss
+from ccpp_learning.dagger import agreement, fine_tune, load_labels
 from ccpp_learning.scale_dagger import evaluate, scale_spec
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.policy_file import export_policy, load_policy, policy_weights
@@ -94,30 +93,6 @@ def adapter_network(spec, hidden: int) -> V3WithAdapter:
     return V3WithAdapter(base, base_features, inputs, hidden)
 
 
-def train_adapter(network: V3WithAdapter, labels, epochs: int, learning_rate: float,
-                  margin: float = 0.2, seed: int = 5) -> None:
-    """Train the adapter alone with the large-margin loss against the labels' best moves."""
-    planes, features, scores = (torch.from_numpy(array) for array in labels)
-    optimizer = torch.optim.Adam(network.adapter.parameters(), lr=learning_rate)
-    generator = torch.Generator().manual_seed(seed)
-    began = time.time()
-    for epoch in range(epochs):
-        network.adapter.train()
-        order = torch.randperm(len(scores), generator=generator)
-        total = 0.0
-        for start in range(0, len(order), 256):
-            index = order[start:start + 256]
-            loss = set_margin_loss(network(planes[index].float(), features[index]),
-                                   scores[index], margin)
-            optimizer.zero_grad()
-            loss.backward()
-            optimizer.step()
-            total += float(loss.detach()) * len(index)
-        print(f'epoch {epoch}: loss {total / len(order):.5f}, {time.time() - began:.0f} s',
-              flush=True)
-    network.eval()
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('how', choices=['lower-rate', 'adapter', 'blend'])
@@ -141,14 +116,15 @@ def main() -> None:
     parts = [] if args.run is None else [load_labels(args.run / f'labels-{index}.npz')
                                          for index in (int(p) for p in args.rounds.split(','))]
     labels = tuple(np.concatenate([part[i] for part in parts]) for i in range(3)) if parts else ()
-    if args.how == 'lower-rate':
-        network = make_network(spec)
-        network.load_state_dict(torch.load(args.run / f'network-{args.start}.pt'))
+    if args.how in ('lower-rate', 'adapter'):
+        if args.how == 'lower-rate':
+            network = make_network(spec)
+            network.load_state_dict(torch.load(args.run / f'network-{args.start}.pt'))
+        else:
+            # v3's parameters are frozen (no gradient), so only the adapter is trained.
+            network = adapter_network(spec, args.hidden)
         losses = fine_tune(network, labels, args.epochs, args.learning_rate, 0.2, seed=5)
         print('losses', [round(loss, 5) for loss in losses], flush=True)
-    elif args.how == 'adapter':
-        network = adapter_network(spec, args.hidden)
-        train_adapter(network, labels, args.epochs, args.learning_rate)
     else:
         tour = make_network(spec)
         if args.tour is not None:
