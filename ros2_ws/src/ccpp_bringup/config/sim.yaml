@@ -79,6 +79,7 @@
     autostart: true  # start covering without waiting for start_coverage (a resumed run waits paused all the same) (default false)
     policy: dqn+safety  # planner that picks each move: any registered policy (dqn+safety, the learned planner; dqn-rollout, the network with one step of rollout, fewer moves per cell and slower decisions; warnsdorff-learned, warnsdorff-bt with a learned tie rule, under 0.1 ms a decision; the classical warnsdorff-ties, its ties settled by rollouts at 10-30 ms a decision; known-tour, a tour of the nearest known unvisited cells, the fewest moves on cluttered floors (behind on open lawns) at 20-45 ms a decision; warnsdorff-bt, greedy, boustrophedon-bt, spiral-bt, ...); the safety layer guards every choice
     model_path: ''  # TorchScript policy of the learned planners, or a set by area size 'small.pt@19,large.pt' (the longer side in cells); empty: the shipped set, ccpp_dqn.pt up to 17 cells a side and ccpp_v3_scale.pt above
+    plan_ahead: true  # a planner that plans ahead (known-tour; a ccpp v4 network, whose tour feature it plans) makes its next plan in a worker process while the robot drives, so that a decision costs no planning; its moves are the same either way
     tie_rule_path: ''  # warnsdorff-learned's tie rule (JSON, from ccpp-train-ties); empty: the shipped warnsdorff_tie_rule.json
     cell_size: 0.5  # coverage cell edge (m), about the robot size
     map_rows: 8  # coverage map rows (along odom y) (default 40)

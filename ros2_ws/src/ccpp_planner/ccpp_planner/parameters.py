@@ -32,6 +32,11 @@ class PlannerParameters:
                                 "area size 'small.pt@19,large.pt' (the longer side in cells); "
                                 'empty: the shipped set, ccpp_dqn.pt up to 17 cells a side and '
                                 'ccpp_v3_scale.pt above', read_only=True)
+    plan_ahead: bool = parameter(True, 'a planner that plans ahead (known-tour; a ccpp v4 '
+                                 'network, whose tour feature it plans) makes its next plan in '
+                                 'a worker process while the robot drives, so that a decision '
+                                 'costs no planning; its moves are the same either way',
+                                 read_only=True)
     tie_rule_path: str = parameter('', "warnsdorff-learned's tie rule (JSON, from "
                                    'ccpp-train-ties); empty: the shipped '
                                    'warnsdorff_tie_rule.json', read_only=True)

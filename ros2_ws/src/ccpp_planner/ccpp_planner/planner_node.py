@@ -6,6 +6,7 @@ control rate and publishes the Twist it returns on cmd_vel; publishes the run's 
 path; serves start, pause and reset; saves the run atomically so that it can be resumed.
 """
 
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 import math
 from pathlib import Path
@@ -35,6 +36,7 @@ from ccpp_planner.runtime.inputs import (grid_problem, grid_yaw, InputLimits,
                                          KeepoutZonesError, odometry_problem,
                                          parse_keepout_zones, Problem, Rejections)
 from ccpp_planner.runtime.motion import MotionLimits
+from ccpp_planner.runtime.plan_worker import start_plan_worker
 from ccpp_planner.runtime.pose_history import PoseHistory
 
 # OccupancyGrid values of the published coverage map.
@@ -121,6 +123,7 @@ class PlannerNode(ManagedNode):
         self.params = declare_parameters(self, PlannerParameters)
         self.run: Optional[CoverageRun] = None
         self.cmd_publisher = None
+        self.plan_worker: Optional[ProcessPoolExecutor] = None
         apply_parameter_changes(self, PlannerParameters, lambda: self.params, self.apply)
         if self.params.activate_on_start:
             self.start_now()
@@ -136,6 +139,12 @@ class PlannerNode(ManagedNode):
 
     def cleaned_up(self) -> None:
         self.run, self.cmd_publisher = None, None
+        self.stop_plan_worker()
+
+    def stop_plan_worker(self) -> None:
+        if self.plan_worker is not None:
+            self.plan_worker.shutdown(wait=False, cancel_futures=True)
+            self.plan_worker = None
 
     def configure(self) -> None:
         """Load the policy, build the run, make every publisher, subscription and timer."""
@@ -148,7 +157,11 @@ class PlannerNode(ManagedNode):
         self.keepout_polygons = coverage_map.forbidden_by_polygons(
             parse_keepout_zones(p.keepout_zones))
         self.keepout_mask = np.zeros_like(self.keepout_polygons)
-        self.run = CoverageRun(coverage_map, policy, p.budget, run_limits(p), motion_limits(p))
+        if p.plan_ahead and policy.plans_ahead:
+            self.plan_worker = start_plan_worker()
+            self.get_logger().info('plans ahead in a worker process while the robot drives')
+        self.run = CoverageRun(coverage_map, policy, p.budget, run_limits(p), motion_limits(p),
+                               self.plan_worker)
         resumed = p.resume and p.state_file and Path(p.state_file).is_file()
         if resumed:
             self.run.load(Path(p.state_file))
@@ -471,6 +484,7 @@ class PlannerNode(ManagedNode):
                 self.publish_velocity(STOP)
             self.save()
         finally:
+            self.stop_plan_worker()
             super().destroy_node()
 
 

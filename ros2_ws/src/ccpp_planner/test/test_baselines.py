@@ -8,6 +8,8 @@ from ccpp_planner.game.grid import neighbour
 from ccpp_planner.game.maps import Episode, garden_episodes, parse_map_spec, thesis_episodes
 from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import CLASSICAL_POLICIES, make_policy
+from ccpp_planner.policies.tour import KnownTourPlanner, one_decision_late
+from ccpp_planner.runtime.plan_worker import start_plan_worker
 
 
 @pytest.mark.parametrize('name', ['spiral-bt', 'boustrophedon-bt', 'greedy', 'warnsdorff-bt',
@@ -167,3 +169,42 @@ def test_known_tour_holds_its_target_while_the_route_there_stays_open():
 def test_known_tour_refuses_a_horizon_or_trials_below_one(option):
     with pytest.raises(ValueError, match='known-tour'):
         make_policy('known-tour', **option)
+
+
+def test_known_tour_planned_late_follows_the_map_of_the_decision_before():
+    # What a plan made while the robot drives could know: the last decision's map, the cell the
+    # robot drove to counted visited, and nothing the camera saw on the way.
+    known = np.full((1, 6), 1, dtype=np.uint8)
+    known[0, 0] = 3
+    late = KnownTourPlanner(late=True)
+    late.reset(known, (0, 0), 50)
+    assert late.act(known, (0, 0), 50) == 3 and late.route[-1] == (0, 1)  # right, the nearest
+    seen_on_the_way = known.copy()
+    seen_on_the_way[0, 1] = 3   # the robot is on (0, 1) now ...
+    seen_on_the_way[0, 2] = 2   # ... and sees an obstacle beyond it
+    assert one_decision_late(known, seen_on_the_way, (0, 1))[0, 2] == 1
+    late.act(seen_on_the_way, (0, 1), 49)
+    assert late.route[-1] == (0, 2), 'planned on the map before the obstacle was seen'
+    late.act(seen_on_the_way, (0, 1), 48)  # asked again about the same decision: the same answer
+    assert late.route[-1] == (0, 2)
+
+
+def test_known_tour_planned_late_plays_the_same_path_with_a_plan_worker_as_without():
+    # The node's worker process makes each next plan while the robot drives; no move changes.
+    episode = next(iter(parse_map_spec('rooms:1:6:20')))
+    alone = play_episode(KnownTourPlanner(late=True), episode)
+    worker = start_plan_worker()
+    try:
+        policy = KnownTourPlanner(late=True)
+        planned = []
+        heading_for = policy.heading_for
+
+        def counting(cell, worker=None):
+            heading_for(cell, worker)
+            planned.append(policy.ahead is not None and policy.ahead.plan is not None)
+        policy.heading_for = counting  # type: ignore[method-assign]
+        ahead = play_episode(policy, episode, plan_worker=worker)
+    finally:
+        worker.shutdown()
+    assert alone.complete and ahead.path == alone.path
+    assert sum(planned) >= 10, 'the worker made the plans'

@@ -274,3 +274,27 @@ def test_a_partial_view_does_not_forgive_a_blocked_cell_the_free_views_it_still_
         assert cmap.states[1, 2] == OBSTACLE, view
     cmap.fuse_grid(grid, 0.1, SEEN_ORIGIN, Pose2D(1.5, 1.5, 0.0))
     assert cmap.states[1, 2] == FREE
+
+
+class Heeding(Always):
+    """Always's move, noting each cell the run says the robot drives to."""
+
+    def __init__(self, action: int) -> None:
+        super().__init__(action)
+        self.heading: list = []
+
+    def heading_for(self, cell, worker=None):
+        self.heading.append((cell, worker))
+
+
+def test_the_policy_is_told_the_cell_of_each_move_as_it_is_chosen_the_safety_layers_included():
+    # A policy that plans ahead plans the next decision while the robot drives this move.
+    worker = object()  # the run only hands it on
+    run = CoverageRun(CoverageMap(3, 3, 1.0, 0.0, 0.0), Heeding(UP), 10, LIMITS,
+                      plan_worker=worker)
+    run.map.states[:] = FREE
+    run.map.states[0, 1] = OBSTACLE  # up is blocked: the safety layer picks the cell
+    feed(run, Pose2D(1.5, 1.5, 0.0), 0.0, grid=False)
+    run.start()
+    run.control(0.0)
+    assert run.policy.heading == [(run.target, worker)] and run.target != (0, 1)

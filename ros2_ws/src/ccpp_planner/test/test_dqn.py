@@ -152,3 +152,21 @@ def test_an_ensemble_plays_the_mean_q_values_of_its_members_and_reads_back_membe
     result = play_episode(make_policy('dqn+safety', model=path),
                           next(iter(thesis_episodes(1, seed=5))))
     assert result.bumps == 0 and result.moves == result.budget
+
+
+def test_a_v4_network_plans_its_tour_ahead_on_a_worker_with_the_same_moves():
+    # The v4 network's tour feature is planned one decision late, so the node's worker can plan
+    # it while the robot drives; the shipped set has no tour and plans nothing ahead.
+    from ccpp_planner.game.maps import parse_map_spec
+    from ccpp_planner.runtime.plan_worker import start_plan_worker
+    assert not make_policy('dqn+safety').plans_ahead
+    episode = next(iter(parse_map_spec('rooms:1:6:16')))
+    alone = play_episode(make_policy('dqn+safety', model='ccpp_v4_tour.pt'), episode)
+    worker = start_plan_worker()
+    try:
+        policy = make_policy('dqn+safety', model='ccpp_v4_tour.pt')
+        assert policy.plans_ahead
+        ahead = play_episode(policy, episode, plan_worker=worker)
+    finally:
+        worker.shutdown()
+    assert alone.complete and ahead.path == alone.path

@@ -98,17 +98,21 @@ def test_a_policy_file_of_an_observation_version_this_code_does_not_build_is_ref
     assert ObservationSpec('ccpp', 4, 11, 11, 30, version=2).version == 2
 
 
-def test_v4_is_v3_plus_the_move_known_tour_would_make_in_the_same_game():
+@pytest.mark.parametrize('late', [True, False])
+def test_v4_is_v3_plus_the_move_known_tour_would_make_in_the_same_game(late):
+    # Planned late (the default), the tour is the one a worker plans while the robot drives.
     from ccpp_planner.dqn.observation import EgocentricFeatures, TourObservation
     from ccpp_planner.game.coverage_game import CoverageGames
     from ccpp_planner.game.maps import parse_map_spec
-    from ccpp_planner.policies.registry import make_policy
+    from ccpp_planner.game.search import action_towards, blocked_moves
+    from ccpp_planner.policies.tour import KnownTourPlanner, one_decision_late
     episode = next(iter(parse_map_spec('rooms:1:5:20')))
     game = CoverageGames(1, *episode.obstacles.shape)
     game.reset_game(0, episode.obstacles, episode.start, episode.budget)
-    v3, v4 = MultiScaleObservation(), TourObservation()
+    v3, v4 = MultiScaleObservation(), TourObservation(late=late)
+    assert TourObservation().late
     assert (v4.spec.version, v4.spec.features) == (4, 34) and v4.spec.planes == v3.spec.planes
-    tour = make_policy('known-tour')
+    tour = KnownTourPlanner(late=late)
     start = (int(game.robot[0, 0]), int(game.robot[0, 1]))
     tour.reset(game.known[0], start, episode.budget)
     for _ in range(60):  # the robot follows the tour's own moves
@@ -121,18 +125,18 @@ def test_v4_is_v3_plus_the_move_known_tour_would_make_in_the_same_game():
         assert one_hot.sum() == 1 and one_hot[move] == 1
         game.step(np.array([move]))
     # Moved against the tour, the feature plans afresh from where the robot stands.
-    from ccpp_planner.game.search import blocked_moves
     robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
     toured = tour.act(game.known[0], robot, int(game.budget_left[0]))
     against = next(a for a in range(4)
                    if a != toured and not blocked_moves(game.known[0], robot)[a])
+    before = game.known[0].copy()
     v4.build(game.known, game.robot, game.budget_left)
     game.step(np.array([against]))
     robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
-    fresh = make_policy('known-tour')
-    fresh.reset(game.known[0], robot, int(game.budget_left[0]))
+    seen = one_decision_late(before, game.known[0], robot) if late else game.known[0]
+    route = KnownTourPlanner().plan(seen, robot)
     _, features = v4.build(game.known, game.robot, game.budget_left)
-    assert features[0, 30 + fresh.act(game.known[0], robot, int(game.budget_left[0]))] == 1
+    assert features[0, 30 + action_towards(robot, route[0])] == 1
 
 
 def test_v4_holds_no_tour_move_when_nothing_is_left_to_cover():

@@ -92,6 +92,30 @@ def test_every_kind_of_planner_covers_a_small_grid_world_without_entering_an_obs
 
 
 @pytest.mark.slow
+def test_a_planner_that_plans_ahead_has_its_plans_made_in_a_worker_process_and_covers(ros):
+    # The v4 network's tour is planned while the robot drives, in a process of its own, so the
+    # control loop never waits on it.
+    obstacles = np.zeros((6, 6), dtype=bool)
+    obstacles[2, 2:4] = True
+    world = GridWorld(ros, obstacles, start=(0, 0))
+    node = planner(ros, autostart=True, policy='dqn+safety', model_path='ccpp_v4_tour.pt')
+    assert node.plan_worker is not None
+    plans = []
+    submit = node.plan_worker.submit
+
+    def counted(*args, **kwargs):
+        plans.append(args[1:3])  # (map, cell)
+        return submit(*args, **kwargs)
+    node.plan_worker.submit = counted  # type: ignore[method-assign]
+    assert run(ros, world, node, until=lambda: node.run.state == RunState.DONE,
+               check=no_target_is_a_known_obstacle(node), limit=90.0), node.run.reason
+    assert node.run.reason == 'complete' and len(plans) >= 3
+    assert all(cell in node.run.counters.path for _, cell in plans)
+    still = planner(ros, policy='dqn+safety', model_path='ccpp_v4_tour.pt', plan_ahead=False)
+    assert still.plan_worker is None
+
+
+@pytest.mark.slow
 def test_keep_out_zones_of_the_parameters_and_of_a_mask_are_never_entered_nor_owed(ros):
     obstacles = np.zeros((6, 6), dtype=bool)
     world = GridWorld(ros, obstacles, start=(0, 0))

@@ -258,29 +258,41 @@ class TourObservation(MultiScaleObservation):
     gone elsewhere included, so the feature always points along a tour of what the robot knows
     from where it is. The planner is the registered `known-tour` itself, so the feature is the
     move that planner would make in the same game.
+
+    `late` (the default) plans that tour one decision late, on the previous decision's map with
+    the robot's cell visited: the plan a worker makes while the robot drives (`heading_for`), so
+    that a decision costs the network only. The kept v4 network was trained with the tour planned
+    on the present map, and plays at least level so (docs/benchmark.md, "A tour planned one
+    decision late"); `late=False` gives its training feature.
     """
 
     TOUR_HORIZON = 160
     FEATURES = EgocentricFeatures.TOUR_COUNT
 
-    def __init__(self, window_radius: int = 5, budget_scale: float = 150.0) -> None:
+    def __init__(self, window_radius: int = 5, budget_scale: float = 150.0,
+                 late: bool = True) -> None:
         super().__init__(window_radius, budget_scale)
         side = 2 * window_radius + 1
         self.spec = ObservationSpec('ccpp', self.PLANES, side, side, self.FEATURES, version=4)
+        self.late = late
         self.tours: List = []
 
     def tour(self, game: int):
         """Return the known-tour planner of `game` (made on first use)."""
         from ccpp_planner.policies.tour import KnownTourPlanner  # the policies import this module
         while len(self.tours) <= game:
-            self.tours.append(KnownTourPlanner(horizon=self.TOUR_HORIZON))
+            self.tours.append(KnownTourPlanner(horizon=self.TOUR_HORIZON, late=self.late))
         return self.tours[game]
+
+    def heading_for(self, game: int, cell, worker=None) -> None:
+        """Begin `game`'s next tour plan, from `cell`, on `worker` (KnownTourPlanner)."""
+        self.tour(game).heading_for(cell, worker)
 
     def reset(self, games: Sequence[int]) -> None:
         super().reset(games)
         for game in games:
             if game < len(self.tours):
-                self.tours[game].route = []
+                self.tours[game].reset(None, None, 0)
 
     def build(self, known: np.ndarray, robot: np.ndarray,
               budget_left: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:

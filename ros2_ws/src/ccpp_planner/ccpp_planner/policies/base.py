@@ -1,8 +1,9 @@
 """The policy interface: every planner, classical or learned, answers `act` for one game."""
 
+from concurrent.futures import Executor
 import copy
 from pathlib import Path
-from typing import Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 
@@ -26,6 +27,19 @@ class Policy:
 
         That happens on the first move of a rollout and when a rollout planner overrides its
         base: plans that assumed another move are void.
+        """
+
+    @property
+    def plans_ahead(self) -> bool:
+        """Return whether `heading_for` begins the next plan (it then needs a worker)."""
+        return False
+
+    def heading_for(self, cell: Cell, worker: Optional[Executor] = None) -> None:
+        """Take note that the robot now drives to `cell`, where it makes its next decision.
+
+        A policy that plans ahead begins that decision's plan here, on `worker` (an executor:
+        ccpp_planner.runtime.plan_worker's process), so that `act` finds it ready. Its moves are
+        the same with or without this call.
         """
 
     def clone(self) -> 'Policy':

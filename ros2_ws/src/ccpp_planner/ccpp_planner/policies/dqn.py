@@ -104,6 +104,14 @@ class DqnPolicy(Policy):
         twin.route = []
         return twin
 
+    @property
+    def plans_ahead(self) -> bool:
+        return any(spec.preset == 'ccpp' and spec.version == 4 for *_, spec, _ in self.models)
+
+    def heading_for(self, cell, worker=None):
+        if hasattr(self.observation, 'heading_for'):
+            self.observation.heading_for(0, cell, worker)
+
     def moved(self, action):
         self.route = []
         if hasattr(self.observation, 'set_heading'):

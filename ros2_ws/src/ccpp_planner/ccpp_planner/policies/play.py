@@ -7,6 +7,7 @@ moves of the live games; `on_move` sees each batched move; `restart` starts new 
 that ended (training plays on for ever); `until` ends the loop early.
 """
 
+from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, field
 import time
 from typing import Callable, List, NamedTuple, Optional, Tuple
@@ -120,8 +121,13 @@ class EpisodeResult:
 
 def play_episode(policy: Policy, episode: Episode, radius: int = 2,
                  rewards: Optional[RewardConfig] = None,
-                 budget: Optional[int] = None) -> EpisodeResult:
-    """Play one episode with `policy` until it is complete or the budget is spent."""
+                 budget: Optional[int] = None,
+                 plan_worker: Optional[Executor] = None) -> EpisodeResult:
+    """Play one episode with `policy` until it is complete or the budget is spent.
+
+    With `plan_worker`, the policy is told each move's cell as the node's run tells it
+    (`Policy.heading_for`), and plans ahead there; the moves are the same.
+    """
     budget = episode.budget if budget is None else budget
     rows, cols = episode.obstacles.shape
     game = CoverageGames(1, rows, cols, radius, rewards)
@@ -135,6 +141,8 @@ def play_episode(policy: Policy, episode: Episode, radius: int = 2,
         total_reward[0] += float(move.rewards[0])
         path.append((int(game.robot[0, 0]), int(game.robot[0, 1])))
         covered_curve.append(int(game.covered[0]))
+        if plan_worker is not None and not move.done[0]:
+            policy.heading_for(path[-1], plan_worker)
 
     thinking = play_games(game, policies_decide(game, [policy]), on_move=record)
     moves = int(game.moves[0])

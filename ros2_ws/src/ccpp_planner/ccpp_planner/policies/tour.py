@@ -15,10 +15,19 @@ The horizon matters too. With 40 cells the tour spans a thin band of the known m
 ragged edges behind on open lawns; with 160 it is the strongest planner here on cluttered floors
 and still behind warnsdorff-bt on lawns (docs/benchmark.md, "known-tour"). It uses only what
 the robot knows; a plan takes tens of milliseconds and comes once per target.
+
+Planned late (`late=True`), each decision follows the route planned on the previous decision's
+known map, with the cell the robot drove to counted visited: the plan a robot can make while it
+drives that move, so that its decision costs no planning. `heading_for` begins that plan on a
+worker (a process pool, `ccpp_planner.runtime.plan_worker`) as soon as the move is chosen; without
+one, or when the robot did not reach the cell, `act` makes the same plan itself. Late planning
+is no worse for the tour: on the tuning games it needed fewer moves on every family
+(docs/benchmark.md, "A tour planned one decision late").
 """
 
 from collections import deque
-from typing import Dict, List, Optional
+from concurrent.futures import Executor, Future
+from typing import Dict, List, NamedTuple, Optional
 
 import numpy as np
 from scipy.sparse.csgraph import shortest_path
@@ -45,10 +54,34 @@ def known_distances(traversable: np.ndarray, cities: List[Cell]) -> np.ndarray:
     return np.round(distances[:, city_index]).astype(np.int64)
 
 
+def one_decision_late(previous: Optional[np.ndarray], known: np.ndarray,
+                      robot: Cell) -> np.ndarray:
+    """Return the map a plan made during the last move saw: `previous`, `robot`'s cell visited.
+
+    Without a previous map of the same shape (the first decision), the present one.
+    """
+    seen = (known if previous is None or previous.shape != known.shape else previous).copy()
+    if seen[robot] == FREE:
+        seen[robot] = VISITED
+    return seen
+
+
+class Ahead(NamedTuple):
+    """The next decision's route, begun while the robot drives to `cell`."""
+
+    cell: Cell
+    seen: np.ndarray
+    'The map it is planned on (one_decision_late).'
+    route: Optional[List[Cell]]
+    'The held route, still valid there; None: a fresh plan is on its way.'
+    plan: Optional[Future]
+
+
 class KnownTourPlanner(Policy):
     """Drive to the first cell of an open tour through the `horizon` nearest unvisited cells."""
 
-    def __init__(self, seed: int = 0, horizon: int = 160, trials: int = 5) -> None:
+    def __init__(self, seed: int = 0, horizon: int = 160, trials: int = 5,
+                 late: bool = False) -> None:
         if horizon < 1:
             raise ValueError(f'known-tour horizon must be at least 1 cell, not {horizon}')
         if trials < 1:
@@ -58,51 +91,108 @@ class KnownTourPlanner(Policy):
         except ImportError as error:
             raise RuntimeError(f'known-tour needs the elkai package (pip install elkai): {error}')
         self.horizon, self.trials, self.seed = horizon, trials, seed + 1  # LKH's seed is >= 1
+        self.late = late
         self.route: List[Cell] = []
+        self.previous: Optional[np.ndarray] = None  # late: the known map of the last decision
+        self.ahead: Optional[Ahead] = None
+        self.last: Optional[tuple] = None  # late: (robot, action) of the last decision
+
+    @property
+    def plans_ahead(self) -> bool:
+        return self.late
+
+    def __getstate__(self) -> dict:
+        # A plan on its way belongs to this game only; a copy (a rollout's) plans its own.
+        return dict(self.__dict__, ahead=None)
 
     def reset(self, known, robot, budget_left):
-        self.route = []
+        self.route, self.previous, self.ahead, self.last = [], None, None, None
 
     def moved(self, action):
-        self.route = []
+        self.route, self.ahead = [], None
 
     def act(self, known, robot, budget_left):
-        if self.route and self.route[0] == robot:
-            self.route.pop(0)
-        if not (self.route and route_still_valid(known, robot, self.route)):
-            self.route = self.plan(known, robot)
-            if not self.route:
-                return 0  # nothing unvisited is in reach: the game is complete
-        return action_towards(robot, self.route[0])
+        if not self.late:
+            self.route = self.follow(known, robot)
+            return action_towards(robot, self.route[0]) if self.route else 0
+        if self.last is not None and self.last[0] == robot and self.previous is not None and (
+                np.array_equal(self.previous, known)):
+            return self.last[1]  # asked again about the same decision (a teacher's label)
+        ahead, self.ahead = self.ahead, None
+        if ahead is not None and ahead.cell == robot:
+            self.route = ahead.route if ahead.route is not None else self.planned(ahead)
+        else:
+            self.route = self.follow(one_decision_late(self.previous, known, robot), robot)
+        self.previous = known.copy()
+        action = action_towards(robot, self.route[0]) if self.route else 0
+        self.last = (robot, action)
+        return action
+
+    def heading_for(self, cell: Cell, worker: Optional[Executor] = None) -> None:
+        """Begin the next decision's route, from `cell`, on the map of the decision just made."""
+        if not self.late or self.previous is None or worker is None:
+            return
+        seen = one_decision_late(self.previous, self.previous, cell)
+        route = self.held(cell)
+        if route and route_still_valid(seen, cell, route):
+            self.ahead = Ahead(cell, seen, route, None)
+        else:
+            self.ahead = Ahead(cell, seen, None, worker.submit(
+                plan_tour, seen, cell, self.horizon, self.trials, self.seed))
+
+    def planned(self, ahead: Ahead) -> List[Cell]:
+        """Return the route a worker planned; if the worker failed, plan it here."""
+        assert ahead.plan is not None
+        try:
+            return ahead.plan.result()
+        except Exception:  # a broken or shut-down worker: the same plan, made here
+            return self.plan(ahead.seen, ahead.cell)
+
+    def held(self, robot: Cell) -> List[Cell]:
+        """Return the held route as seen from `robot` (its first cell dropped once reached)."""
+        return self.route[1:] if self.route and self.route[0] == robot else list(self.route)
+
+    def follow(self, known: np.ndarray, robot: Cell) -> List[Cell]:
+        """Return the held route while it is valid on `known`, else a fresh plan ([]: none)."""
+        route = self.held(robot)
+        return route if route and route_still_valid(known, robot, route) else (
+            self.plan(known, robot))
 
     def plan(self, known: np.ndarray, robot: Cell) -> List[Cell]:
         """Return the route (robot excluded) to the first city of a fresh tour; [] if none."""
-        rows, cols = known.shape
-        traversable = (known == FREE) | (known == VISITED)
-        parent: Dict[Cell, Optional[Cell]] = {robot: None}
-        frontier = deque([robot])
-        nearest: List[Cell] = []
-        while frontier and len(nearest) < self.horizon:
-            cell = frontier.popleft()
-            for d_row, d_col in STEPS:
-                onward = (cell[0] + d_row, cell[1] + d_col)
-                if (0 <= onward[0] < rows and 0 <= onward[1] < cols and onward not in parent
-                        and traversable[onward]):
-                    parent[onward] = cell
-                    frontier.append(onward)
-                    if known[onward] == FREE:
-                        nearest.append(onward)
-        if not nearest:
-            return []
-        target = nearest[0]
-        if len(nearest) > 1:
-            cities = [robot] + nearest
-            # Capped by trials, not by time, so the route is the same on any machine; the 1 s
-            # time limit is only a guard.
-            order = solve_open_path(known_distances(traversable, cities), 0, 1.0, self.seed,
-                                    self.trials)
-            target = cities[order[1]]
-        route = [target]
-        while parent[route[-1]] != robot:
-            route.append(parent[route[-1]])  # type: ignore[arg-type]
-        return route[::-1]
+        return plan_tour(known, robot, self.horizon, self.trials, self.seed)
+
+
+def plan_tour(known: np.ndarray, robot: Cell, horizon: int, trials: int, seed: int) -> List[Cell]:
+    """Return the route (robot excluded) to the first city of a fresh tour; [] if none.
+
+    A plain function of its arguments, so that a worker process can make the plan.
+    """
+    rows, cols = known.shape
+    traversable = (known == FREE) | (known == VISITED)
+    parent: Dict[Cell, Optional[Cell]] = {robot: None}
+    frontier = deque([robot])
+    nearest: List[Cell] = []
+    while frontier and len(nearest) < horizon:
+        cell = frontier.popleft()
+        for d_row, d_col in STEPS:
+            onward = (cell[0] + d_row, cell[1] + d_col)
+            if (0 <= onward[0] < rows and 0 <= onward[1] < cols and onward not in parent
+                    and traversable[onward]):
+                parent[onward] = cell
+                frontier.append(onward)
+                if known[onward] == FREE:
+                    nearest.append(onward)
+    if not nearest:
+        return []
+    target = nearest[0]
+    if len(nearest) > 1:
+        cities = [robot] + nearest
+        # Capped by trials, not by time, so the route is the same on any machine; the 1 s
+        # time limit is only a guard.
+        order = solve_open_path(known_distances(traversable, cities), 0, 1.0, seed, trials)
+        target = cities[order[1]]
+    route = [target]
+    while parent[route[-1]] != robot:
+        route.append(parent[route[-1]])  # type: ignore[arg-type]
+    return route[::-1]

@@ -25,10 +25,15 @@ turns to face its target before driving, so the camera sees the target cell on t
 change there stops the move (dynamic-obstacle stop). What the camera cannot see at the end of the
 approach, nearer than its minimum range, the stall stop catches.
 
+With a plan worker (`plan_worker`, ccpp_planner.runtime.plan_worker), a policy that plans ahead
+is told the cell of each move as it is chosen (`Policy.heading_for`) and makes its next plan
+there while the robot drives; its moves are the same as without the worker.
+
 The run ends DONE when no reachable known cell is unvisited and no frontier is left
 ("complete"), when the budget is spent, or when the robot is boxed in.
 """
 
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from enum import IntEnum
 import math
@@ -123,9 +128,11 @@ class CoverageRun:
 
     def __init__(self, coverage_map: CoverageMap, policy: Policy, budget: int,
                  limits: Optional[RunLimits] = None,
-                 motion: Optional[MotionLimits] = None) -> None:
+                 motion: Optional[MotionLimits] = None,
+                 plan_worker: Optional[Executor] = None) -> None:
         self.map = coverage_map
         self.policy = policy
+        self.plan_worker = plan_worker
         self.limits = limits or RunLimits()
         self.controller = MoveController(motion or MotionLimits())
         self.counters = RunCounters(budget=budget)
@@ -349,6 +356,7 @@ class CoverageRun:
                     return None
                 target = free[0]
         self.counters.moves_made += 1
+        self.policy.heading_for(target, self.plan_worker)
         return target
 
     # Status --------------------------------------------------------------------------------
