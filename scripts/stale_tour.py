@@ -1,32 +1,25 @@
-"""Play a tour planned one decision late: what a planner thread would have ready in time.
+"""Play a tour planned one decision late against one planned on the present map.
 
-A ccpp v4 decision plans a known-tour of the known map (tens of milliseconds, docs/benchmark.md
-"ccpp v4"). A node could make that plan while the robot drives its last move, from the cell it
-is driving to, on the map it had when it chose that move. This study plays exactly that plan:
-at each decision the tour is planned on the previous decision's known map (the robot's present
-cell counted visited), so the newest sensing is not in it. It plays, on the games of
-`ccpp-bench --maps SPEC` (or the basement scenarios), either `dqn+safety` with a v4 model whose
-tour feature is made so, or `known-tour` itself so planned, and prints moves per reachable cell
-game by game (inf: not complete):
+A known-tour plan takes tens of milliseconds (docs/benchmark.md, "ccpp v4"). The planner node
+makes it while the robot drives its last move, from the cell it drives to, on the map it had
+when it chose that move (ccpp_planner.runtime.plan_worker): the tour planned one decision late,
+the planners' default (`KnownTourPlanner(late=True)`, the v4 observation's `late`). This study
+plays, on the games of `ccpp-bench --maps SPEC` (or the basement scenarios), either `dqn+safety`
+with a v4 model or `known-tour` itself, planned late or, with `--fresh`, on the present map, and
+prints moves per reachable cell game by game (inf: not complete):
 
     python scripts/stale_tour.py --model ccpp_v4_tour.pt --maps rooms:10:21:40
-    python scripts/stale_tour.py --policy known-tour --maps basement
-    python scripts/stale_tour.py --model runs/v4-blend-0.5/policy.pt --maps rooms:3:21:40 --fresh
+    python scripts/stale_tour.py --policy known-tour --maps basement --fresh
 
-`--fresh` plays the registered planners unchanged, so their games are those of ccpp-bench (a
-check of this script). A study script, not a command of the suite: the node plans on the
-present map.
+A study script, not a command of the suite.
 """
 
 import argparse
 from pathlib import Path
 import time
-from typing import Optional
 
 import numpy as np
 
-from ccpp_planner.dqn import observation
-from ccpp_planner.game.grid import FREE, VISITED
 from ccpp_planner.game.maps import load_scenarios, parse_map_spec
 from ccpp_planner.policies.base import Policy
 from ccpp_planner.policies.dqn import dqn_safety
@@ -34,38 +27,6 @@ from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.tour import KnownTourPlanner
 
 BASEMENT = Path('ros2_ws/src/ccpp_planner/scenarios/basement.yaml')
-
-
-def one_decision_late(previous: Optional[np.ndarray], known: np.ndarray, robot) -> np.ndarray:
-    """Return the map a plan made during the last move would have seen, from `robot` on."""
-    seen = (known if previous is None or previous.shape != known.shape else previous).copy()
-    if seen[robot] == FREE:
-        seen[robot] = VISITED
-    return seen
-
-
-class LateKnownTour(KnownTourPlanner):
-    """known-tour planning on the previous decision's known map."""
-
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
-        self.previous: Optional[np.ndarray] = None
-
-    def reset(self, known, robot, budget_left):
-        super().reset(known, robot, budget_left)
-        self.previous = None
-
-    def act(self, known, robot, budget_left):
-        seen = one_decision_late(self.previous, known, robot)
-        self.previous = known.copy()
-        return super().act(seen, robot, budget_left)
-
-
-def late_tour(self, game: int) -> LateKnownTour:
-    """TourObservation.tour with late planners: the v4 feature is then planned late too."""
-    while len(self.tours) <= game:
-        self.tours.append(LateKnownTour(horizon=self.TOUR_HORIZON))
-    return self.tours[game]
 
 
 def main() -> None:
@@ -77,10 +38,6 @@ def main() -> None:
     args = parser.parse_args()
     if args.policy == 'dqn+safety' and not args.model:
         parser.error('dqn+safety needs --model (a ccpp v4 network)')
-    if not args.fresh:
-        # Only this process: the v4 observation's planners become late ones (a fresh policy,
-        # so fresh planners, each game).
-        observation.TourObservation.tour = late_tour  # type: ignore[method-assign]
     episodes = (load_scenarios(BASEMENT, 0.5) if args.maps == 'basement'
                 else parse_map_spec(args.maps))
     began = time.time()
@@ -88,9 +45,12 @@ def main() -> None:
     for episode in episodes:
         policy: Policy
         if args.policy == 'known-tour':
-            policy = KnownTourPlanner() if args.fresh else LateKnownTour()
+            policy = KnownTourPlanner(late=not args.fresh)
         else:
             policy = dqn_safety(model=args.model)
+            if not hasattr(policy.observation, 'late'):  # type: ignore[attr-defined]
+                parser.error(f'{args.model} has no tour feature (not a ccpp v4 network)')
+            policy.observation.late = not args.fresh  # type: ignore[attr-defined]
         result = play_episode(policy, episode)
         per_cell.append(result.moves / max(result.reachable - 1, 1) if result.complete
                         else float('inf'))

@@ -24,7 +24,8 @@ class PlannerParameters:
                             '0.1 ms a decision; the classical warnsdorff-ties, its ties settled '
                             'by rollouts at 10-30 ms a decision; known-tour, a tour of the '
                             'nearest known unvisited cells, the fewest moves on cluttered floors '
-                            '(behind on open lawns) at 20-45 ms a decision; warnsdorff-bt, '
+                            '(behind on open lawns), planned while the robot drives (see '
+                            'plan_ahead); warnsdorff-bt, '
                             'greedy, boustrophedon-bt, '
                             'spiral-bt, ...); the safety layer guards every choice',
                             read_only=True)

@@ -151,9 +151,10 @@ def test_known_tour_plays_the_same_path_every_time():
 def test_known_tour_holds_its_target_while_the_route_there_stays_open():
     # Replanned every move, the nearest cells shift with the robot and the first city can swing
     # from one side to the other; the planner keeps its target until it is reached.
+    # Planned on the present map, so that each change counts at once.
     known = np.full((3, 9), 3, dtype=np.uint8)
     known[2, 8] = 1
-    policy = make_policy('known-tour')
+    policy = make_policy('known-tour', late=False)
     policy.reset(known, (0, 4), 100)
     robot = neighbour((0, 4), policy.act(known, (0, 4), 100))
     target = policy.route[-1]
@@ -192,7 +193,7 @@ def test_known_tour_planned_late_follows_the_map_of_the_decision_before():
 def test_known_tour_planned_late_plays_the_same_path_with_a_plan_worker_as_without():
     # The node's worker process makes each next plan while the robot drives; no move changes.
     episode = next(iter(parse_map_spec('rooms:1:6:20')))
-    alone = play_episode(KnownTourPlanner(late=True), episode)
+    alone = play_episode(make_policy('known-tour'), episode)
     worker = start_plan_worker()
     try:
         policy = KnownTourPlanner(late=True)

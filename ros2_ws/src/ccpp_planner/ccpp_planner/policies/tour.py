@@ -16,13 +16,15 @@ ragged edges behind on open lawns; with 160 it is the strongest planner here on 
 and still behind warnsdorff-bt on lawns (docs/benchmark.md, "known-tour"). It uses only what
 the robot knows; a plan takes tens of milliseconds and comes once per target.
 
-Planned late (`late=True`), each decision follows the route planned on the previous decision's
-known map, with the cell the robot drove to counted visited: the plan a robot can make while it
-drives that move, so that its decision costs no planning. `heading_for` begins that plan on a
-worker (a process pool, `ccpp_planner.runtime.plan_worker`) as soon as the move is chosen; without
-one, or when the robot did not reach the cell, `act` makes the same plan itself. Late planning
-is no worse for the tour: on the tuning games it needed fewer moves on every family
-(docs/benchmark.md, "A tour planned one decision late").
+It plans one decision late (`late`, the default since 2026-12-22): each decision follows the
+route planned on the previous decision's known map, with the cell the robot drove to counted
+visited. That is the plan a robot can make while it drives the move, so that its decision costs
+no planning: `heading_for` begins it on a worker (a process, `ccpp_planner.runtime.plan_worker`)
+as soon as the move is chosen; without one, or when the robot did not reach the cell, `act`
+makes the same plan itself. Planned late the tour also needs fewer moves: on the held-out rooms
+1.0463 against 1.0535 (44 better, 5 worse), fields 1.0515 against 1.0702 (15 / 5), gardens
+1.0480 against 1.0533 (19 / 11), level on indoor floors (docs/benchmark.md, "A tour planned one
+decision late"). `late=False` plans on the present map, as before.
 """
 
 from collections import deque
@@ -81,7 +83,7 @@ class KnownTourPlanner(Policy):
     """Drive to the first cell of an open tour through the `horizon` nearest unvisited cells."""
 
     def __init__(self, seed: int = 0, horizon: int = 160, trials: int = 5,
-                 late: bool = False) -> None:
+                 late: bool = True) -> None:
         if horizon < 1:
             raise ValueError(f'known-tour horizon must be at least 1 cell, not {horizon}')
         if trials < 1:
