@@ -5,10 +5,15 @@ whose tour feature is so planned) hands its next decision's plan to this worker 
 `heading_for`; the decision then finds it ready and costs the network only.
 
 A process, not a thread: a known-tour plan holds the interpreter for its whole length (LKH-3
-through elkai and scipy's graph search do not release it). Beside a thread planning a 64 x 64
-garden, a loop that sleeps 1 ms saw gaps of 50 ms, a whole control period at 20 Hz
-(`ccpp-policy-latency --plan-ahead` measures the gap beside this worker). The process is started
-with `spawn`, never `fork`: the node's process runs DDS threads that a fork would copy mid-state.
+through elkai and scipy's graph search do not release it). On one core, beside a thread
+planning v4's tours on 64 x 64 gardens, a loop that sleeps 1 ms stalled for up to 159 ms (p99
+102 ms), three control periods at 20 Hz; beside this process, 6.3 ms at most
+(`taskset -c 0 ccpp-policy-latency --model ccpp_v4_tour.pt --maps garden:3:99:64 --plan-ahead
+thread|process`, docs/benchmark.md "The plan worker").
+
+The process is started with `spawn`, never `fork`: the node's process runs DDS threads that a
+fork would copy mid-state. So, as for any spawned process, a script that starts the worker
+needs the `if __name__ == '__main__':` guard; the node's entry point has it.
 """
 
 from concurrent.futures import ProcessPoolExecutor
