@@ -209,3 +209,12 @@ def test_known_tour_planned_late_plays_the_same_path_with_a_plan_worker_as_witho
         worker.shutdown()
     assert alone.complete and ahead.path == alone.path
     assert sum(planned) >= 10, 'the worker made the plans'
+
+
+def test_known_tour_plays_on_unchanged_when_its_plan_worker_is_gone():
+    # A worker that died or was shut down costs the decision its time, never a move.
+    episode = next(iter(parse_map_spec('rooms:1:6:16')))
+    alone = play_episode(make_policy('known-tour'), episode)
+    worker = start_plan_worker()
+    worker.shutdown()
+    assert play_episode(make_policy('known-tour'), episode, plan_worker=worker).path == alone.path

@@ -40,6 +40,8 @@ from ccpp_planner.game.tsp import grid_graph, solve_open_path
 from ccpp_planner.policies.base import Policy
 
 STEPS = [tuple(step) for step in ACTION_STEPS.tolist()]
+PLAN_TIMEOUT = 5.0
+"Seconds a decision waits for the worker's plan before it makes the plan itself."
 
 
 def known_distances(traversable: np.ndarray, cities: List[Cell]) -> np.ndarray:
@@ -139,15 +141,18 @@ class KnownTourPlanner(Policy):
         if route and route_still_valid(seen, cell, route):
             self.ahead = Ahead(cell, seen, route, None)
         else:
-            self.ahead = Ahead(cell, seen, None, worker.submit(
-                plan_tour, seen, cell, self.horizon, self.trials, self.seed))
+            try:
+                plan = worker.submit(plan_tour, seen, cell, self.horizon, self.trials, self.seed)
+            except RuntimeError:  # a broken (BrokenProcessPool) or shut-down worker: act plans
+                return
+            self.ahead = Ahead(cell, seen, None, plan)
 
     def planned(self, ahead: Ahead) -> List[Cell]:
         """Return the route a worker planned; if the worker failed, plan it here."""
         assert ahead.plan is not None
         try:
-            return ahead.plan.result()
-        except Exception:  # a broken or shut-down worker: the same plan, made here
+            return ahead.plan.result(timeout=PLAN_TIMEOUT)
+        except Exception:  # a broken, stuck or shut-down worker: the same plan, made here
             return self.plan(ahead.seen, ahead.cell)
 
     def held(self, robot: Cell) -> List[Cell]:
