@@ -47,8 +47,8 @@ from ccpp_learning.run_files import append_row, parse_config
 from ccpp_learning.teachers import (make_teacher, RolloutTeacher, rule_for, teacher_for,
                                     TieBreakTeacher)
 from ccpp_planner.dqn.networks import make_network
-from ccpp_planner.dqn.observation import (make_observation, MultiScaleObservation, ObservationSpec,
-                                          TourObservation)
+from ccpp_planner.dqn.observation import (EgocentricFeatures, make_observation,
+                                          MultiScaleObservation, ObservationSpec, TourObservation)
 from ccpp_planner.dqn.policy_file import export_policy, load_policy, policy_weights
 from ccpp_planner.game.coverage_game import CoverageGames
 from ccpp_planner.game.maps import Episode, parse_map_spec
@@ -169,6 +169,17 @@ def teacher_scores(teacher, known: np.ndarray, robot, left: int) -> np.ndarray:
     return scores
 
 
+def feature_scores(features: np.ndarray, known: np.ndarray, robot) -> np.ndarray:
+    """Return the move scores of a v4 feature's tour move: 1 for it, as `teacher_scores` would.
+
+    The planner's own move is the feature's one-hot move, or 0 (up) where it holds no route.
+    """
+    scores = np.where(blocked_moves(known, robot), np.nan, 0.0)
+    tour = features[EgocentricFeatures.TOUR_FIRST_MOVE]
+    scores[int(np.argmax(tour)) if tour.any() else 0] = 1.0
+    return scores
+
+
 def label_share(model: Optional[str], episodes: Sequence[Episode], explore: float,
                 seeds: Sequence[int], teacher_name: str = 'privileged-rollout',
                 tie_rule: str = '', version: int = 3) -> Labels:
@@ -197,10 +208,12 @@ def label_share(model: Optional[str], episodes: Sequence[Episode], explore: floa
         observation.reset([0])
         # The driver's own observation where it has one: each v4 observation plans a tour.
         seen = driver.observation if model else observation
+        # known-tour's move is the v4 feature's: its planner teaches, one plan a state, and the
+        # label is read from the feature just built (asking the planner again would plan again)
+        own_tour = name == 'known-tour' and isinstance(seen, TourObservation)
         teacher = (RolloutTeacher(episode.obstacles) if name == 'privileged-rollout'
                    else TieBreakTeacher(episode.obstacles) if name == 'privileged-ties'
-                   # known-tour's move is the v4 feature's: its planner teaches, one plan a state
-                   else seen.tour(0) if name == 'known-tour' and isinstance(seen, TourObservation)
+                   else seen.tour(0) if own_tour
                    else make_teacher(name, rule))
         teacher.reset(game.known[0], start, episode.budget)
 
@@ -216,7 +229,8 @@ def label_share(model: Optional[str], episodes: Sequence[Episode], explore: floa
                 chosen = driver.act(known, robot, left)
             planes_out.append(planes)
             features_out.append(features)
-            scores = teacher_scores(teacher, known, robot, left)
+            scores = (feature_scores(features, known, robot) if own_tour
+                      else teacher_scores(teacher, known, robot, left))
             scores_out.append(scores.astype(np.float32))
             action = noisy(chosen, driver, known, robot, rng, explore)
             if not isinstance(teacher, RolloutTeacher) and scores[action] != 1.0:

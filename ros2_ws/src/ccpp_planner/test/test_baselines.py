@@ -186,8 +186,6 @@ def test_known_tour_planned_late_follows_the_map_of_the_decision_before():
     assert one_decision_late(known, seen_on_the_way, (0, 1))[0, 2] == 1
     late.act(seen_on_the_way, (0, 1), 49)
     assert late.route[-1] == (0, 2), 'planned on the map before the obstacle was seen'
-    late.act(seen_on_the_way, (0, 1), 48)  # asked again about the same decision: the same answer
-    assert late.route[-1] == (0, 2)
 
 
 def test_known_tour_planned_late_plays_the_same_path_with_a_plan_worker_as_without():

@@ -7,8 +7,10 @@ import pytest
 import torch
 
 from ccpp_planner.dqn.networks import make_network
-from ccpp_planner.dqn.observation import (EgocentricObservation, make_observation,
-                                          MultiScaleObservation, ObservationSpec)
+from ccpp_planner.dqn.observation import (EgocentricFeatures, EgocentricObservation,
+                                          GatedObservation, make_observation, map_statistics,
+                                          MultiScaleObservation, ObservationSpec, plans_a_tour,
+                                          TourObservation)
 from ccpp_planner.dqn.policy_file import export_policy, load_policy, PolicyFileError, sidecar_path
 from ccpp_planner.game.grid import FREE, OBSTACLE, UNKNOWN, VISITED
 
@@ -101,7 +103,6 @@ def test_a_policy_file_of_an_observation_version_this_code_does_not_build_is_ref
 @pytest.mark.parametrize('late', [True, False])
 def test_v4_is_v3_plus_the_move_known_tour_would_make_in_the_same_game(late):
     # Planned late (the default), the tour is the one a worker plans while the robot drives.
-    from ccpp_planner.dqn.observation import EgocentricFeatures, TourObservation
     from ccpp_planner.game.coverage_game import CoverageGames
     from ccpp_planner.game.maps import parse_map_spec
     from ccpp_planner.game.search import action_towards, blocked_moves
@@ -140,7 +141,6 @@ def test_v4_is_v3_plus_the_move_known_tour_would_make_in_the_same_game(late):
 
 
 def test_v4_holds_no_tour_move_when_nothing_is_left_to_cover():
-    from ccpp_planner.dqn.observation import TourObservation
     known = np.full((8, 8), VISITED, dtype=np.uint8)
     known[0, :] = OBSTACLE
     planes, features = TourObservation().build(known[None], np.array([[4, 4]]), np.array([10]))
@@ -148,7 +148,6 @@ def test_v4_holds_no_tour_move_when_nothing_is_left_to_cover():
 
 
 def test_a_v4_network_exports_loads_and_builds_its_own_observation(tmp_path):
-    from ccpp_planner.dqn.observation import TourObservation
     spec = TourObservation().spec
     path = export_policy(make_network(spec), spec, tmp_path / 'v4.pt')
     _, loaded, _ = load_policy(path)
@@ -156,7 +155,6 @@ def test_a_v4_network_exports_loads_and_builds_its_own_observation(tmp_path):
 
 
 def test_the_kept_v4_network_loads_by_its_bare_name_and_covers_a_room_floor():
-    from ccpp_planner.dqn.observation import TourObservation
     from ccpp_planner.game.maps import parse_map_spec
     from ccpp_planner.policies.registry import make_policy
     from ccpp_planner.policies.play import play_episode
@@ -165,3 +163,40 @@ def test_the_kept_v4_network_loads_by_its_bare_name_and_covers_a_room_floor():
     episode, = parse_map_spec('rooms:1:3:20')
     result = play_episode(policy, episode)
     assert result.complete and result.coverage == 1.0
+
+
+def test_the_map_statistics_tell_walled_floors_from_open_lawns_on_their_true_maps():
+    from ccpp_planner.game.maps import parse_map_spec
+    thin_per_free = {spec: [map_statistics(np.where(e.obstacles, OBSTACLE, FREE))[1]
+                            for e in parse_map_spec(spec)]
+                     for spec in ('garden:5:21:32', 'field:5:21:48', 'rooms:5:21:40',
+                                  'indoor:5:21:48')}
+    assert max(thin_per_free['garden:5:21:32'] + thin_per_free['field:5:21:48']) < 0.5
+    assert min(thin_per_free['rooms:5:21:40'] + thin_per_free['indoor:5:21:48']) == 1.0
+
+
+def test_the_map_statistics_count_a_wall_one_cell_thick_and_not_a_block():
+    known = np.full((9, 9), FREE, dtype=np.int8)
+    known[4, 1:8] = OBSTACLE  # a wall: every cell has free cells above and below
+    wall = map_statistics(known)
+    known[4, 1:8] = FREE
+    known[3:6, 3:6] = OBSTACLE  # a 3 x 3 block: no cell of it has free cells on both sides
+    block = map_statistics(known)
+    assert wall[0] == 1.0 and block[0] == 0.0
+    assert wall[2] == pytest.approx(7 / 81) and block[2] == pytest.approx(9 / 81)
+
+
+def test_v5_is_v4_plus_the_map_statistics_and_its_networks_plan_ahead():
+    spec = GatedObservation().spec
+    assert (spec.version, spec.features) == (5, EgocentricFeatures.GATED_COUNT)
+    assert plans_a_tour(spec) and not plans_a_tour(MultiScaleObservation().spec)
+    known = np.full((20, 20), UNKNOWN, dtype=np.int8)
+    known[5:12, 5:12] = FREE
+    known[8, 5:12] = OBSTACLE
+    known[6, 6] = VISITED
+    robot = np.array([[6, 6]])
+    v4 = TourObservation().build(known[None], robot, np.array([100]))
+    v5 = make_observation(spec).build(known[None], robot, np.array([100]))
+    assert np.array_equal(v5[0], v4[0])
+    assert np.array_equal(v5[1][:, :EgocentricFeatures.TOUR_COUNT], v4[1])
+    assert np.allclose(v5[1][0, EgocentricFeatures.MAP_STATISTICS], map_statistics(known))

@@ -99,7 +99,6 @@ class KnownTourPlanner(Policy):
         self.route: List[Cell] = []
         self.previous: Optional[np.ndarray] = None  # late: the known map of the last decision
         self.ahead: Optional[Ahead] = None
-        self.last: Optional[tuple] = None  # late: (robot, action) of the last decision
 
     @property
     def plans_ahead(self) -> bool:
@@ -110,7 +109,7 @@ class KnownTourPlanner(Policy):
         return dict(self.__dict__, ahead=None)
 
     def reset(self, known, robot, budget_left):
-        self.route, self.previous, self.ahead, self.last = [], None, None, None
+        self.route, self.previous, self.ahead = [], None, None
 
     def moved(self, action):
         self.route, self.ahead = [], None
@@ -119,18 +118,13 @@ class KnownTourPlanner(Policy):
         if not self.late:
             self.route = self.follow(known, robot)
             return action_towards(robot, self.route[0]) if self.route else 0
-        if self.last is not None and self.last[0] == robot and self.previous is not None and (
-                np.array_equal(self.previous, known)):
-            return self.last[1]  # asked again about the same decision (a teacher's label)
         ahead, self.ahead = self.ahead, None
         if ahead is not None and ahead.cell == robot:
             self.route = ahead.route if ahead.route is not None else self.planned(ahead)
         else:
             self.route = self.follow(one_decision_late(self.previous, known, robot), robot)
         self.previous = known.copy()
-        action = action_towards(robot, self.route[0]) if self.route else 0
-        self.last = (robot, action)
-        return action
+        return action_towards(robot, self.route[0]) if self.route else 0
 
     def heading_for(self, cell: Cell, worker: Optional[Executor] = None) -> None:
         """Begin the next decision's route, from `cell`, on the map of the decision just made."""
