@@ -16,7 +16,7 @@ epochs over the labels. Times: docs/training.md.
 """
 
 from pathlib import Path
-from typing import List, Optional, Sequence, Tuple
+from typing import Callable, List, Optional, Sequence, Tuple
 
 import numpy as np
 import torch
@@ -140,23 +140,37 @@ def fine_tune(network: nn.Module, labels: Labels, epochs: int, learning_rate: fl
     planes = torch.from_numpy(labels[0])
     features = torch.from_numpy(labels[1])
     scores = torch.from_numpy(labels[2])
-    optimizer = torch.optim.Adam(network.parameters(), lr=learning_rate)
+
+    def batch_loss(index: torch.Tensor) -> torch.Tensor:
+        q = network(planes[index].float(), features[index])
+        return set_margin_loss(q, scores[index], margin)
+    return train_epochs(network, len(scores), batch_loss, epochs, learning_rate, batch_size, seed)
+
+
+def train_epochs(module: nn.Module, count: int,
+                 batch_loss: Callable[[torch.Tensor], torch.Tensor], epochs: int,
+                 learning_rate: float, batch_size: int = 256, seed: int = 0) -> List[float]:
+    """Train `module` in place with Adam on shuffled minibatches of `count` samples.
+
+    `batch_loss(index)` returns the mean loss of the samples `index`; each epoch's mean loss is
+    returned. The module is left in eval mode.
+    """
+    optimizer = torch.optim.Adam(module.parameters(), lr=learning_rate)
     generator = torch.Generator().manual_seed(seed)
-    network.train()
+    module.train()
     losses = []
     for _ in range(epochs):
-        order = torch.randperm(len(scores), generator=generator)
+        order = torch.randperm(count, generator=generator)
         total = 0.0
         for start in range(0, len(order), batch_size):
             index = order[start:start + batch_size]
-            q = network(planes[index].float(), features[index])
-            loss = set_margin_loss(q, scores[index], margin)
+            loss = batch_loss(index)
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
             total += float(loss.detach()) * len(index)
         losses.append(total / len(order))
-    network.eval()
+    module.eval()
     return losses
 
 

@@ -32,6 +32,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from ccpp_learning.dagger import train_epochs
 from ccpp_learning.fanout import FanOut
 from ccpp_planner.dqn.networks import GatedQNetwork, make_network
 from ccpp_planner.dqn.observation import EgocentricFeatures, GatedObservation, map_statistics
@@ -113,24 +114,11 @@ def train_gate(gate: nn.Module, states: States, epochs: int, learning_rate: floa
     statistics, lawn = (torch.from_numpy(a) for a in states)
     share = float(lawn.mean())
     weight = torch.where(lawn > 0.5, 0.5 / max(share, 1e-6), 0.5 / max(1.0 - share, 1e-6))
-    optimizer = torch.optim.Adam(gate.parameters(), lr=learning_rate)
-    generator = torch.Generator().manual_seed(seed)
-    losses = []
-    gate.train()
-    for _ in range(epochs):
-        order = torch.randperm(len(lawn), generator=generator)
-        total = 0.0
-        for start in range(0, len(order), batch_size):
-            index = order[start:start + batch_size]
-            loss = nn.functional.binary_cross_entropy_with_logits(
-                gate(statistics[index])[:, 0], lawn[index], weight=weight[index])
-            optimizer.zero_grad()
-            loss.backward()
-            optimizer.step()
-            total += float(loss.detach()) * len(index)
-        losses.append(total / len(order))
-    gate.eval()
-    return losses
+
+    def batch_loss(index: torch.Tensor) -> torch.Tensor:
+        return nn.functional.binary_cross_entropy_with_logits(
+            gate(statistics[index])[:, 0], lawn[index], weight=weight[index])
+    return train_epochs(gate, len(lawn), batch_loss, epochs, learning_rate, batch_size, seed)
 
 
 def accuracy(gate: nn.Module, states: States) -> Tuple[float, float]:
