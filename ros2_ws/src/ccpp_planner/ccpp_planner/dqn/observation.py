@@ -320,7 +320,7 @@ def map_statistics(known: np.ndarray) -> np.ndarray:
     known free (or visited) cells on both sides, left and right or above and below. The three:
     the share of the known obstacles that are thin; thin cells per known free cell x 10, capped
     at 1; the share of the known cells that are obstacles. On the true maps of the tuning seed
-    21 the second is 1.0 on every room and indoor floor and 0.03-0.35 on every garden and field
+    21 the second is 1.0 on every room and indoor floor and 0.00-0.35 on every garden and field
     (docs/benchmark.md, "A gated pair"). A few array operations on the whole map.
     """
     obstacle = known == OBSTACLE

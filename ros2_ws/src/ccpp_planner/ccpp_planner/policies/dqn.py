@@ -95,6 +95,8 @@ class DqnPolicy(Policy):
             # the gate's logits over the game's states so far, begun at the file's prior, so
             # that a few states that look like the other kind of area do not switch the expert.
             self.gated = hasattr(network, 'experts')
+            # 'floor-holds': once the floor expert plays, it plays to the end of the game
+            self.floor_holds = sidecar.get('gate_rule') == 'floor-holds'
             self.gate_sum, self.floor_held = self.gate_prior, False
 
     def reset(self, known, robot, budget_left):
@@ -135,9 +137,7 @@ class DqnPolicy(Policy):
             if self.gated:
                 lawn, floor, logit = self.network.experts(planes_in, features_in)
                 self.gate_sum += float(np.clip(float(logit[0]), -GATE_CLIP, GATE_CLIP))
-                # 'floor-holds': once the floor expert plays, it plays to the end of the game
-                self.floor_held |= (self.sidecar.get('gate_rule') == 'floor-holds'
-                                    and self.gate_sum <= 0.0)
+                self.floor_held |= self.floor_holds and self.gate_sum <= 0.0
                 q = lawn if self.lawn_expert else floor
             else:
                 q = self.network(planes_in, features_in)
