@@ -9,6 +9,12 @@ as on a robot whose move takes longer than the plan. The table then also gives t
 time (from the move's choice until the worker is idle again) and the largest gap, per plan, of
 a loop that sleeps 1 ms beside it: what the node's control loop would see. Plans and gaps are
 timed on the same core as the decisions.
+
+By default the decisions follow each other at once (warm: the core, its caches and torch's
+threads have just run the last one). On a robot a decision comes once a move, after the robot
+has driven for about a second. `--idle-ms MS` waits that long between decisions, sleeping 1 ms
+at a time as the node's control loop does, for every policy alike (with `--plan-ahead`, the
+plan runs in that wait and the wait lasts at least until it is done): the cold figure.
 """
 
 import argparse
@@ -28,11 +34,16 @@ from ccpp_planner.policies.registry import make_policy, takes_model
 from ccpp_planner.runtime.plan_worker import idle, start_plan_worker
 
 
-def wait_beside(worker: Executor) -> float:
-    """Wait until `worker` is idle, sleeping 1 ms at a time; return the largest gap (s)."""
-    done = worker.submit(idle)  # one worker, tasks in order: done after every plan before it
-    largest, last = 0.0, time.perf_counter()
-    while not done.done():
+def wait_beside(worker: Optional[Executor], at_least: float = 0.0) -> float:
+    """Wait `at_least` seconds and until `worker` is idle, sleeping 1 ms at a time.
+
+    Return the largest gap between two wakes (s).
+    """
+    # One worker, tasks in order: `idle` is done after every plan handed to it before.
+    done = worker.submit(idle) if worker is not None else None
+    largest = 0.0
+    began = last = time.perf_counter()
+    while (done is not None and not done.done()) or last - began < at_least:
         time.sleep(0.001)
         now = time.perf_counter()
         largest, last = max(largest, now - last), now
@@ -40,8 +51,11 @@ def wait_beside(worker: Executor) -> float:
 
 
 def measure(model: Optional[Path], spec: str, steps: int, policy_name: str = 'dqn',
-            worker: Optional[Executor] = None) -> dict:
-    """Return decision-time percentiles (ms) of `policy_name` over `steps` moves."""
+            worker: Optional[Executor] = None, idle_ms: float = 0.0) -> dict:
+    """Return decision-time percentiles (ms) of `policy_name` over `steps` moves.
+
+    `idle_ms` is waited between decisions (a robot's move), the plan ahead's included.
+    """
     policy = make_policy(policy_name, **({'model': model} if model and takes_model(policy_name)
                                          else {}))
     times, plans, gaps = [], [], []
@@ -61,10 +75,13 @@ def measure(model: Optional[Path], spec: str, steps: int, policy_name: str = 'dq
                 policy.heading_for((int(game.robot[0, 0]), int(game.robot[0, 1])), worker)
                 gaps.append(wait_beside(worker))
                 plans.append(time.perf_counter() - began)
+                wait_beside(None, idle_ms / 1e3 - plans[-1])
+            elif idle_ms > 0 and not game.done[0]:
+                wait_beside(None, idle_ms / 1e3)
         if len(times) >= steps:
             break
     ms = 1e3 * np.array(times)
-    result = {'maps': spec, 'policy': policy_name, 'steps': len(ms),
+    result = {'maps': spec, 'policy': policy_name, 'steps': len(ms), 'idle_ms': idle_ms,
               'median_ms': float(np.median(ms)), 'p99_ms': float(np.percentile(ms, 99)),
               'max_ms': float(ms.max())}
     if plans:
@@ -86,6 +103,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument('--steps', type=int, default=5000)
     parser.add_argument('--plan-ahead', choices=['process', 'thread'],
                         help="plan ahead on the node's worker process, or on a thread")
+    parser.add_argument('--idle-ms', type=float, default=0.0,
+                        help='wait between decisions, as a robot drives its move (default 0: '
+                        'back to back)')
     parser.add_argument('--out', type=Path)
     args = parser.parse_args(argv)
     if hasattr(os, 'sched_setaffinity'):
@@ -96,17 +116,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     elif args.plan_ahead == 'thread':
         worker = ThreadPoolExecutor(max_workers=1)
     try:
-        results = [measure(args.model, spec, args.steps, args.policy, worker)
+        results = [measure(args.model, spec, args.steps, args.policy, worker, args.idle_ms)
                    for spec in (args.maps or ['thesis:200:99', 'garden:5:99:32'])]
     finally:
         if worker is not None:
             worker.shutdown()
-    print('| maps | policy | steps | median ms | p99 ms | max ms |' + (
+    print('| maps | policy | steps | idle ms | median ms | p99 ms | max ms |' + (
         ' plan median ms | plan p99 ms | gap p99 ms | gap max ms |' if worker else ''))
-    print('|---|---|---|---|---|---|' + ('---|---|---|---|' if worker else ''))
+    print('|---|---|---|---|---|---|---|' + ('---|---|---|---|' if worker else ''))
     for r in results:
-        row = (f'| {r["maps"]} | {r["policy"]} | {r["steps"]} | {r["median_ms"]:.3f} | '
-               f'{r["p99_ms"]:.3f} | {r["max_ms"]:.3f} |')
+        row = (f'| {r["maps"]} | {r["policy"]} | {r["steps"]} | {r["idle_ms"]:g} | '
+               f'{r["median_ms"]:.3f} | {r["p99_ms"]:.3f} | {r["max_ms"]:.3f} |')
         if worker:
             row += (f' {r["plan_median_ms"]:.1f} | {r["plan_p99_ms"]:.1f} | '
                     f'{r["gap_p99_ms"]:.1f} | {r["gap_max_ms"]:.1f} |' if 'plan_p99_ms' in r

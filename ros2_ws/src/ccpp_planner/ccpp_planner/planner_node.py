@@ -6,7 +6,6 @@ control rate and publishes the Twist it returns on cmd_vel; publishes the run's 
 path; serves start, pause and reset; saves the run atomically so that it can be resumed.
 """
 
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 import math
 from pathlib import Path
@@ -36,7 +35,7 @@ from ccpp_planner.runtime.inputs import (grid_problem, grid_yaw, InputLimits,
                                          KeepoutZonesError, odometry_problem,
                                          parse_keepout_zones, Problem, Rejections)
 from ccpp_planner.runtime.motion import MotionLimits
-from ccpp_planner.runtime.plan_worker import start_plan_worker
+from ccpp_planner.runtime.plan_worker import PlanWorker, start_plan_worker
 from ccpp_planner.runtime.pose_history import PoseHistory
 
 # OccupancyGrid values of the published coverage map.
@@ -123,7 +122,7 @@ class PlannerNode(ManagedNode):
         self.params = declare_parameters(self, PlannerParameters)
         self.run: Optional[CoverageRun] = None
         self.cmd_publisher = None
-        self.plan_worker: Optional[ProcessPoolExecutor] = None
+        self.plan_worker: Optional[PlanWorker] = None
         apply_parameter_changes(self, PlannerParameters, lambda: self.params, self.apply)
         if self.params.activate_on_start:
             self.start_now()
@@ -476,6 +475,13 @@ class PlannerNode(ManagedNode):
         array = DiagnosticArray()
         array.header.stamp = stamp
         array.status = [entry, inputs]
+        if self.plan_worker is not None:
+            failure = self.run.worker_failure if self.run is not None else None
+            array.status.append(DiagnosticStatus(
+                level=DiagnosticStatus.WARN if failure else DiagnosticStatus.OK,
+                name='ccpp_planner: plan worker', hardware_id='ccpp',
+                message=f'{failure}: planning in the decision' if failure
+                else f'planning ahead (pid {self.plan_worker.pid})'))
         return array
 
     def destroy_node(self) -> None:

@@ -1,5 +1,8 @@
 """Classical planners: the backtracking ones cover everything reachable and never bump."""
 
+import os
+import signal
+
 import numpy as np
 import pytest
 
@@ -216,3 +219,27 @@ def test_known_tour_plays_on_unchanged_when_its_plan_worker_is_gone():
     worker = start_plan_worker()
     worker.shutdown()
     assert play_episode(make_policy('known-tour'), episode, plan_worker=worker).path == alone.path
+
+
+def test_known_tour_plays_on_unchanged_when_its_plan_worker_process_is_killed_mid_game():
+    # The worker dies (killed, out of memory) part way through: the plans are made in the
+    # decision from then on, no move changes, and the worker says what became of it.
+    episode = next(iter(parse_map_spec('rooms:1:6:16')))
+    alone = play_episode(make_policy('known-tour'), episode)
+    worker = start_plan_worker()
+    assert worker.failure is None and worker.pid is not None
+    policy = KnownTourPlanner(late=True)
+    heading_for, told = policy.heading_for, []
+
+    def killing(cell, worker=None):
+        told.append(cell)
+        if len(told) == 10:
+            os.kill(worker.pid, signal.SIGKILL)
+        heading_for(cell, worker)
+    policy.heading_for = killing  # type: ignore[method-assign]
+    try:
+        killed = play_episode(policy, episode, plan_worker=worker)
+    finally:
+        worker.shutdown()
+    assert len(told) > 20 and killed.path == alone.path
+    assert worker.failure is not None and 'died' in worker.failure

@@ -1,11 +1,13 @@
 """planner_node on real rclpy executors: safety, staleness, resume, dynamic obstacles, services."""
 
+import os
 from pathlib import Path
+import signal
 import sys
 
 from ccpp_msgs.msg import CoverageStatus
 from ccpp_msgs.srv import PauseCoverage, ResetCoverage, StartCoverage
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
 from hypothesis import given, HealthCheck, settings, strategies as st
 from nav_msgs.msg import OccupancyGrid, Odometry
@@ -113,6 +115,37 @@ def test_a_planner_that_plans_ahead_has_its_plans_made_in_a_worker_process_and_c
     assert all(cell in node.run.counters.path for _, cell in plans)
     still = planner(ros, policy='dqn+safety', model_path='ccpp_v4_tour.pt', plan_ahead=False)
     assert still.plan_worker is None
+
+
+@pytest.mark.slow
+def test_a_plan_worker_killed_mid_run_is_reported_and_the_run_still_covers(ros):
+    # The worker process dies (killed, out of memory): the node says so once, in its log and in
+    # /diagnostics, and the policy plans in the decision from then on.
+    obstacles = np.zeros((6, 6), dtype=bool)
+    obstacles[2, 2:4] = True
+    world = GridWorld(ros, obstacles, start=(0, 0))
+    node = planner(ros, autostart=True, policy='known-tour')
+    diagnostics = []
+    ros.node('diagnostics_listener').create_subscription(
+        DiagnosticArray, '/diagnostics', diagnostics.append, 10)
+    worker = node.plan_worker
+    assert worker is not None and worker.pid is not None
+
+    def plan_worker_status():
+        return [status for array in diagnostics for status in array.status
+                if status.name == 'ccpp_planner: plan worker']
+    assert run(ros, world, node, until=lambda: node.run.counters.moves_made >= 5
+               and plan_worker_status(), limit=30.0)
+    assert all(status.level == DiagnosticStatus.OK for status in plan_worker_status())
+    os.kill(worker.pid, signal.SIGKILL)
+    assert run(ros, world, node, until=lambda: node.run.state == RunState.DONE,
+               check=no_target_is_a_known_obstacle(node), limit=90.0), node.run.reason
+    assert node.run.reason == 'complete'
+    assert worker.failure is not None and 'died' in worker.failure
+    assert node.run.worker_failure == worker.failure
+    assert ros.spin_until(lambda: any(status.level == DiagnosticStatus.WARN
+                                      and 'died' in status.message
+                                      for status in plan_worker_status()), 5.0)
 
 
 @pytest.mark.slow

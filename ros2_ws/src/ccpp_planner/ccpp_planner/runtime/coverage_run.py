@@ -27,7 +27,8 @@ approach, nearer than its minimum range, the stall stop catches.
 
 With a plan worker (`plan_worker`, ccpp_planner.runtime.plan_worker), a policy that plans ahead
 is told the cell of each move as it is chosen (`Policy.heading_for`) and makes its next plan
-there while the robot drives; its moves are the same as without the worker.
+there while the robot drives; its moves are the same as without the worker. If the worker
+dies, the policy plans in the decision itself, and the run reports it once, as a warning event.
 
 The run ends DONE when no reachable known cell is unvisited and no frontier is left
 ("complete"), when the budget is spent, or when the robot is boxed in.
@@ -147,6 +148,7 @@ class CoverageRun:
         self._look_started: Optional[float] = None
         self._move_started = 0.0
         self._progress: Optional[Tuple[float, Pose2D]] = None  # (since, pose) while commanded
+        self._worker_failure_told = False
 
     # Inputs --------------------------------------------------------------------------------
     def odometry(self, pose: Pose2D, now: float) -> None:
@@ -235,7 +237,17 @@ class CoverageRun:
         decision = self._decide(now)
         if decision.velocity is None or decision.velocity == STOP:
             self._progress = None
+        failure = self.worker_failure
+        if failure and not self._worker_failure_told:
+            self._worker_failure_told = True
+            decision.events.append(Event('warning', f'{failure}: each plan is made in the '
+                                                    'decision from now on, the moves unchanged'))
         return decision
+
+    @property
+    def worker_failure(self) -> Optional[str]:
+        """What became of the plan worker, if it died (PlanWorker.failure); else None."""
+        return getattr(self.plan_worker, 'failure', None)
 
     def _stalled(self, now: float) -> bool:
         """Track odometry progress while a motion is commanded; return whether it stalled."""
