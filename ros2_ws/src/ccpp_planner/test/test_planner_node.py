@@ -121,10 +121,10 @@ def test_a_planner_that_plans_ahead_has_its_plans_made_in_a_worker_process_and_c
 def test_a_plan_worker_killed_mid_run_is_reported_and_the_run_still_covers(ros):
     # The worker process dies (killed, out of memory): the node says so once, in its log and in
     # /diagnostics, and the policy plans in the decision from then on.
-    obstacles = np.zeros((6, 6), dtype=bool)
-    obstacles[2, 2:4] = True
+    obstacles = np.zeros((4, 5), dtype=bool)
+    obstacles[2, 1:3] = True
     world = GridWorld(ros, obstacles, start=(0, 0))
-    node = planner(ros, autostart=True, policy='known-tour')
+    node = planner(ros, rows=4, cols=5, autostart=True, policy='known-tour')
     diagnostics = []
     ros.node('diagnostics_listener').create_subscription(
         DiagnosticArray, '/diagnostics', diagnostics.append, 10)
