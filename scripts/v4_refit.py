@@ -31,7 +31,6 @@ import torch
 from torch import nn
 
 from ccpp_learning.dagger import agreement, fine_tune, load_labels
-from ccpp_learning.gate import frozen
 from ccpp_learning.scale_dagger import evaluate, scale_spec
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.policy_file import export_policy, load_policy, policy_weights
@@ -77,8 +76,14 @@ class Blend(nn.Module):
 
 def shipped_v3():
     """Return the shipped v3 network, frozen, and its number of features."""
-    base, path = frozen('ccpp_v3_scale.pt')
-    return base, load_policy(path)[1].features
+    v3_path = model_set('ccpp_v3_scale.pt')[-1][1]
+    _, v3_spec, _ = load_policy(v3_path)
+    base = make_network(v3_spec)
+    base.load_state_dict(policy_weights(v3_path, base))
+    base.eval()
+    for parameter in base.parameters():
+        parameter.requires_grad_(False)
+    return base, v3_spec.features
 
 
 def adapter_network(spec, hidden: int) -> V3WithAdapter:

@@ -25,7 +25,6 @@ setup(
             'ccpp-game-speed = ccpp_learning.game_speed:main',
             'ccpp-train = ccpp_learning.train:main',
             'ccpp-train-scale = ccpp_learning.scale_dagger:main',
-            'ccpp-train-gate = ccpp_learning.gate:main',
             'ccpp-train-ties = ccpp_learning.tie_cem:main',
             'ccpp-finetune-scale = ccpp_learning.scale_rl:main',
             'ccpp-policy-latency = ccpp_learning.policy_latency:main',

@@ -8,9 +8,8 @@ import torch
 
 from ccpp_planner.dqn.networks import make_network
 from ccpp_planner.dqn.observation import (EgocentricFeatures, EgocentricObservation,
-                                          GatedObservation, make_observation, map_statistics,
-                                          MultiScaleObservation, ObservationSpec, plans_a_tour,
-                                          TourObservation)
+                                          make_observation, MultiScaleObservation,
+                                          ObservationSpec, plans_a_tour, TourObservation)
 from ccpp_planner.dqn.policy_file import export_policy, load_policy, PolicyFileError, sidecar_path
 from ccpp_planner.game.grid import FREE, OBSTACLE, UNKNOWN, VISITED
 
@@ -165,38 +164,7 @@ def test_the_kept_v4_network_loads_by_its_bare_name_and_covers_a_room_floor():
     assert result.complete and result.coverage == 1.0
 
 
-def test_the_map_statistics_tell_walled_floors_from_open_lawns_on_their_true_maps():
-    from ccpp_planner.game.maps import parse_map_spec
-    thin_per_free = {spec: [map_statistics(np.where(e.obstacles, OBSTACLE, FREE))[1]
-                            for e in parse_map_spec(spec)]
-                     for spec in ('garden:5:21:32', 'field:5:21:48', 'rooms:5:21:40',
-                                  'indoor:5:21:48')}
-    assert max(thin_per_free['garden:5:21:32'] + thin_per_free['field:5:21:48']) < 0.5
-    assert min(thin_per_free['rooms:5:21:40'] + thin_per_free['indoor:5:21:48']) == 1.0
-
-
-def test_the_map_statistics_count_a_wall_one_cell_thick_and_not_a_block():
-    known = np.full((9, 9), FREE, dtype=np.int8)
-    known[4, 1:8] = OBSTACLE  # a wall: every cell has free cells above and below
-    wall = map_statistics(known)
-    known[4, 1:8] = FREE
-    known[3:6, 3:6] = OBSTACLE  # a 3 x 3 block: no cell of it has free cells on both sides
-    block = map_statistics(known)
-    assert wall[0] == 1.0 and block[0] == 0.0
-    assert wall[2] == pytest.approx(7 / 81) and block[2] == pytest.approx(9 / 81)
-
-
-def test_v5_is_v4_plus_the_map_statistics_and_its_networks_plan_ahead():
-    spec = GatedObservation().spec
-    assert (spec.version, spec.features) == (5, EgocentricFeatures.GATED_COUNT)
-    assert plans_a_tour(spec) and not plans_a_tour(MultiScaleObservation().spec)
-    known = np.full((20, 20), UNKNOWN, dtype=np.int8)
-    known[5:12, 5:12] = FREE
-    known[8, 5:12] = OBSTACLE
-    known[6, 6] = VISITED
-    robot = np.array([[6, 6]])
-    v4 = TourObservation().build(known[None], robot, np.array([100]))
-    v5 = make_observation(spec).build(known[None], robot, np.array([100]))
-    assert np.array_equal(v5[0], v4[0])
-    assert np.array_equal(v5[1][:, :EgocentricFeatures.TOUR_COUNT], v4[1])
-    assert np.allclose(v5[1][0, EgocentricFeatures.MAP_STATISTICS], map_statistics(known))
+def test_only_the_v4_observation_plans_a_tour_so_only_its_networks_plan_ahead():
+    assert plans_a_tour(TourObservation().spec)
+    assert not plans_a_tour(MultiScaleObservation().spec)
+    assert not plans_a_tour(EgocentricObservation().spec)

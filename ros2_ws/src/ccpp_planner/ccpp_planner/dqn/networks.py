@@ -7,8 +7,6 @@
 Either can be a `QEnsemble`: the mean Q-values of several networks of one preset.
 """
 
-from typing import Tuple
-
 import torch
 from torch import nn
 
@@ -78,37 +76,6 @@ class QEnsemble(nn.Module):
         for member in self.members:
             total = total + member(planes, features)
         return total / len(self.members)
-
-
-class GatedQNetwork(nn.Module):
-    """Two frozen experts and a gate: the lawn network (v3) and the floor network (v4), on v5.
-
-    The lawn network reads the first `lawn_features` features, the floor network the first
-    `floor_features`, the gate the rest (the v5 map statistics); its logit is > 0 where the map
-    looks like a lawn. `forward` blends per state, Q = g x lawn + (1 - g) x floor with
-    g = sigmoid(logit); `DqnPolicy` instead calls `experts` and lets one expert play, picked by
-    the sum of the logits of the game's states so far (ccpp_learning.gate says why). Trained by
-    ccpp-train-gate.
-    """
-
-    def __init__(self, lawn: nn.Module, lawn_features: int, floor: nn.Module,
-                 floor_features: int, gate: nn.Module) -> None:
-        super().__init__()
-        self.lawn, self.floor, self.gate = lawn, floor, gate
-        self.lawn_features, self.floor_features = lawn_features, floor_features
-
-    @torch.jit.export
-    def experts(self, planes: torch.Tensor,
-                features: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Return the lawn network's Q-values, the floor network's, and the gate's logit (B,)."""
-        logit = self.gate(features[:, self.floor_features:])[:, 0]
-        return (self.lawn(planes, features[:, :self.lawn_features]),
-                self.floor(planes, features[:, :self.floor_features]), logit)
-
-    def forward(self, planes: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
-        lawn, floor, logit = self.experts(planes, features)
-        g = torch.sigmoid(logit)[:, None]
-        return g * lawn + (1.0 - g) * floor
 
 
 def make_network(spec: ObservationSpec, members: int = 1) -> nn.Module:

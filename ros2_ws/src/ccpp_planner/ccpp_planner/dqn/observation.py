@@ -11,9 +11,6 @@
   follow a tour of what the robot knows where that pays (cluttered floors) and its own judgement
   where it does not (open lawns). Each build plans with LKH-3 when the held target is reached:
   tens of milliseconds, not the fraction of a millisecond of v3.
-* ``ccpp`` v5 (`GatedObservation`) — v4 plus three statistics of the whole known map that tell
-  walled floors from open lawns (`map_statistics`): what the gate of a gated pair of networks
-  reads (`ccpp_planner.dqn.networks.GatedQNetwork`).
 * ``ccpp`` v2 — a single (2k+1)^2 window of the known map centred on the robot (obstacle or
   outside, free unvisited, visited, unknown), plus the named features of `EgocentricFeatures`.
   The models trained on 10 x 10 games (`ccpp_dqn.pt`) use it; they still load.
@@ -30,7 +27,7 @@ from ccpp_planner.game.search import blocked_moves, onward_degree, path_to_neare
 # Bumped whenever a preset's observation changes: the version this code builds for new networks,
 # and the versions it still reads (a policy file of any other version is refused).
 OBSERVATION_VERSIONS = {'ccpp': 3, 'thesis': 1}
-SUPPORTED_VERSIONS = {'ccpp': (2, 3, 4, 5), 'thesis': (1,)}
+SUPPORTED_VERSIONS = {'ccpp': (2, 3, 4), 'thesis': (1,)}
 
 
 @dataclass
@@ -81,10 +78,6 @@ class EgocentricFeatures:
     "v4 only: one-hot first move towards known-tour's held target (all zero when none is left)."
     TOUR_COUNT = 34
     'Features of v4.'
-    MAP_STATISTICS = slice(34, 37)
-    'v5 only: what kind of area the known map is (`map_statistics`), for the gate of a pair.'
-    GATED_COUNT = 37
-    'Features of v5.'
 
 
 class EgocentricObservation:
@@ -313,48 +306,9 @@ class TourObservation(MultiScaleObservation):
         return planes, features
 
 
-def map_statistics(known: np.ndarray) -> np.ndarray:
-    """Return three statistics of the known map (float32, each in 0..1) that tell floors apart.
-
-    A wall is a line of obstacle cells one cell thick: a *thin* cell is a known obstacle with
-    known free (or visited) cells on both sides, left and right or above and below. The three:
-    the share of the known obstacles that are thin; thin cells per known free cell x 10, capped
-    at 1; the share of the known cells that are obstacles. On the true maps of the tuning seed
-    21 the second is 1.0 on every room and indoor floor and 0.00-0.35 on every garden and field
-    (docs/benchmark.md, "A gated pair"). A few array operations on the whole map.
-    """
-    obstacle = known == OBSTACLE
-    free = (known == FREE) | (known == VISITED)
-    thin = np.zeros_like(obstacle)
-    thin[:, 1:-1] |= obstacle[:, 1:-1] & free[:, :-2] & free[:, 2:]
-    thin[1:-1] |= obstacle[1:-1] & free[:-2] & free[2:]
-    obstacles, frees, thins = int(obstacle.sum()), int(free.sum()), int(thin.sum())
-    return np.array([thins / max(obstacles, 1), min(1.0, 10.0 * thins / max(frees, 1)),
-                     obstacles / max(obstacles + frees, 1)], dtype=np.float32)
-
-
-class GatedObservation(TourObservation):
-    """The ccpp preset v5: v4 plus `map_statistics` of the known map, for a gated pair."""
-
-    FEATURES = EgocentricFeatures.GATED_COUNT
-
-    def __init__(self, window_radius: int = 5, budget_scale: float = 150.0,
-                 late: bool = True) -> None:
-        super().__init__(window_radius, budget_scale, late)
-        side = 2 * window_radius + 1
-        self.spec = ObservationSpec('ccpp', self.PLANES, side, side, self.FEATURES, version=5)
-
-    def build(self, known: np.ndarray, robot: np.ndarray,
-              budget_left: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-        planes, features = super().build(known, robot, budget_left)
-        for game in range(len(robot)):
-            features[game, EgocentricFeatures.MAP_STATISTICS] = map_statistics(known[game])
-        return planes, features
-
-
 def plans_a_tour(spec: ObservationSpec) -> bool:
-    """Return whether the observation of `spec` plans a known-tour (v4 and v5): it plans ahead."""
-    return spec.preset == 'ccpp' and spec.version in (4, 5)
+    """Return whether the observation of `spec` plans a known-tour (v4): it plans ahead."""
+    return spec.preset == 'ccpp' and spec.version == 4
 
 
 class ThesisObservation:
@@ -397,8 +351,6 @@ class ThesisObservation:
 
 def make_observation(spec: ObservationSpec, batch: int = 1):
     """Return the observation builder that produces `spec` (its preset and version)."""
-    if spec.preset == 'ccpp' and spec.version == 5:
-        return GatedObservation(window_radius=(spec.height - 1) // 2)
     if spec.preset == 'ccpp' and spec.version == 4:
         return TourObservation(window_radius=(spec.height - 1) // 2)
     if spec.preset == 'ccpp' and spec.version == 3:

@@ -31,9 +31,7 @@ def export_policy(network: nn.Module, spec: ObservationSpec, path: Path,
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     network = network.eval()
-    # A gated pair keeps its `experts` method, which DqnPolicy calls (GatedQNetwork).
-    preserved = ['experts'] if hasattr(network, 'experts') else []
-    scripted = torch.jit.freeze(torch.jit.script(network), preserved_attrs=preserved)
+    scripted = torch.jit.freeze(torch.jit.script(network))
     scripted.save(str(path))
     sidecar = {'format': 'ccpp-dqn-policy', 'observation': spec.to_json(),
                'actions': list(ACTIONS), 'members': policy_members_of(network),

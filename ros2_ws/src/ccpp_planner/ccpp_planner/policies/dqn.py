@@ -35,8 +35,6 @@ from ccpp_planner.game.search import (action_towards, blocked_moves, path_to_nea
                                       route_still_valid)
 from ccpp_planner.policies.base import Policy, shipped_file
 
-GATE_CLIP = 4.0
-"A gated pair's per-state gate logit is clipped to +-GATE_CLIP (g 0.02..0.98) before it is summed."
 MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt'}
 MODEL_SET = {'ccpp': 'ccpp_dqn.pt@17,ccpp_v3_scale.pt', 'thesis': 'thesis_dqn.pt'}
 
@@ -91,18 +89,10 @@ class DqnPolicy(Policy):
         if getattr(self, 'network', None) is not network:
             self.network, self.spec, self.sidecar = network, spec, sidecar
             self.observation = make_observation(spec)
-            # A gated pair (GatedQNetwork): one expert plays each game, picked by the sum of
-            # the gate's logits over the game's states so far, begun at the file's prior, so
-            # that a few states that look like the other kind of area do not switch the expert.
-            self.gated = hasattr(network, 'experts')
-            # 'floor-holds': once the floor expert plays, it plays to the end of the game
-            self.floor_holds = sidecar.get('gate_rule') == 'floor-holds'
-            self.gate_sum, self.floor_held = self.gate_prior, False
 
     def reset(self, known, robot, budget_left):
         self.choose(known.shape)
         self.observation.reset([0])
-        self.gate_sum, self.floor_held = self.gate_prior, False
         self.route = []
         self.moves_without_new_cell = 0
         self._visited = int((known == VISITED).sum())
@@ -133,25 +123,8 @@ class DqnPolicy(Policy):
         planes, features = self.observation.build(known[None], np.array([robot]),
                                                   np.array([budget_left]))
         with torch.no_grad():
-            planes_in, features_in = torch.from_numpy(planes).float(), torch.from_numpy(features)
-            if self.gated:
-                lawn, floor, logit = self.network.experts(planes_in, features_in)
-                self.gate_sum += float(np.clip(float(logit[0]), -GATE_CLIP, GATE_CLIP))
-                self.floor_held |= self.floor_holds and self.gate_sum <= 0.0
-                q = lawn if self.lawn_expert else floor
-            else:
-                q = self.network(planes_in, features_in)
+            q = self.network(torch.from_numpy(planes).float(), torch.from_numpy(features))
         return planes[0], features[0], q[0].numpy()
-
-    @property
-    def gate_prior(self) -> float:
-        """Return where a gated pair's sum of gate logits begins: its sidecar's 'gate_prior'."""
-        return float(self.sidecar.get('gate_prior', 0.0))
-
-    @property
-    def lawn_expert(self) -> bool:
-        """Return whether a gated pair plays this game with its lawn expert (else its floor)."""
-        return self.gate_sum > 0.0 and not self.floor_held
 
     def q_values(self, known: np.ndarray, robot: Cell, budget_left: int) -> np.ndarray:
         """Return the network's four Q-values for one game."""
@@ -165,8 +138,7 @@ class DqnPolicy(Policy):
         one single forward, which was a third of a rollout's time.
         """
         network = policies[0].network
-        if len(policies) == 1 or policies[0].gated or any(
-                policy.network is not network for policy in policies):
+        if len(policies) == 1 or any(policy.network is not network for policy in policies):
             return super().act_together(policies, known, robots, budget_left)
         cells = [(int(row), int(col)) for row, col in robots]
         observed = [policy.observation.build(known[[i]], robots[[i]], budget_left[[i]])
