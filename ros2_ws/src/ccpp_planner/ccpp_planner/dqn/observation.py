@@ -212,9 +212,11 @@ class MultiScaleObservation(EgocentricObservation):
         side = 2 * window_radius + 1
         self.spec = ObservationSpec('ccpp', self.PLANES, side, side, self.FEATURES, version=3)
         offsets = np.arange(-window_radius, window_radius + 1)
-        # Per scale, the first row (column) offset of every block, and the block side.
-        self._low = np.concatenate([offsets * b - b // 2 for b in self.SCALES])
-        self._side = np.repeat(np.array(self.SCALES), side)
+        # Per scale (rows) the first row (column) offset of every block, and one past its last;
+        # the blocks' area.
+        self._low = np.stack([offsets * b - b // 2 for b in self.SCALES])
+        self._high = self._low + np.array(self.SCALES)[:, None]
+        self._area = (np.array(self.SCALES, dtype=np.float64) ** 2)[:, None, None]
 
     def window_planes(self, known: np.ndarray, robot: Sequence[int], planes: np.ndarray) -> None:
         rows, cols = known.shape
@@ -231,23 +233,22 @@ class MultiScaleObservation(EgocentricObservation):
         beside_unknown[:, :-1] |= unknown[:, 1:]
         channels[4] = beside_unknown & ((known == FREE) | (known == VISITED))
         integral = np.zeros((self.CHANNELS, rows + 1, cols + 1), dtype=np.int32)
-        integral[:, 1:, 1:] = channels.cumsum(1).cumsum(2)
-        top = np.clip(robot[0] + self._low, 0, rows)
-        bottom = np.clip(robot[0] + self._low + self._side, 0, rows)
-        left = np.clip(robot[1] + self._low, 0, cols)
-        right = np.clip(robot[1] + self._low + self._side, 0, cols)
-        side = 2 * self.window_radius + 1
-        for scale_index, block in enumerate(self.SCALES):
-            rs = slice(scale_index * side, (scale_index + 1) * side)
-            t, b_, l_, r_ = top[rs, None], bottom[rs, None], left[None, rs], right[None, rs]
-            sums = (integral[:, b_, r_] - integral[:, t, r_] - integral[:, b_, l_]
-                    + integral[:, t, l_])  # (channels, side, side)
-            area = float(block * block)
-            inside = (b_ - t) * (r_ - l_)
-            fractions = sums / area
-            fractions[0] += (area - inside) / area  # outside the map is obstacle
-            planes[self.CHANNELS * scale_index:self.CHANNELS * (scale_index + 1)] = np.rint(
-                np.sqrt(np.minimum(fractions, 1.0)) * self.PLANE_SCALE)
+        np.cumsum(np.cumsum(channels, 1, dtype=np.int32), 2, dtype=np.int32,
+                  out=integral[:, 1:, 1:])
+        # Every scale's blocks at once (S scales x side rows x side columns): one gather per
+        # corner of the integral images instead of one per corner and scale, which halved the
+        # planes' time (a decision's largest part; docs/benchmark.md, "Decision time").
+        top = np.clip(robot[0] + self._low, 0, rows)[:, :, None]
+        bottom = np.clip(robot[0] + self._high, 0, rows)[:, :, None]
+        left = np.clip(robot[1] + self._low, 0, cols)[:, None, :]
+        right = np.clip(robot[1] + self._high, 0, cols)[:, None, :]
+        sums = (integral[:, bottom, right] - integral[:, top, right] - integral[:, bottom, left]
+                + integral[:, top, left])  # (channels, scales, side, side)
+        inside = (bottom - top) * (right - left)
+        fractions = sums / self._area
+        fractions[0] += (self._area - inside) / self._area  # outside the map is obstacle
+        values = np.rint(np.sqrt(np.minimum(fractions, 1.0)) * self.PLANE_SCALE)
+        planes[:] = values.transpose(1, 0, 2, 3).reshape(planes.shape)
 
 
 class TourObservation(MultiScaleObservation):
