@@ -153,11 +153,12 @@ def test_a_v4_network_exports_loads_and_builds_its_own_observation(tmp_path):
     assert loaded == spec and isinstance(make_observation(loaded), TourObservation)
 
 
-def test_the_kept_v4_network_loads_by_its_bare_name_and_covers_a_room_floor():
+@pytest.mark.parametrize('model', ['ccpp_v4_tour.pt', 'ccpp_v4_late.pt'])
+def test_the_kept_v4_networks_load_by_their_bare_names_and_cover_a_room_floor(model):
     from ccpp_planner.game.maps import parse_map_spec
     from ccpp_planner.policies.registry import make_policy
     from ccpp_planner.policies.play import play_episode
-    policy = make_policy('dqn+safety', model='ccpp_v4_tour.pt')
+    policy = make_policy('dqn+safety', model=model)
     assert isinstance(policy.observation, TourObservation)
     episode, = parse_map_spec('rooms:1:3:20')
     result = play_episode(policy, episode)
