@@ -236,8 +236,9 @@ class MultiScaleObservation(EgocentricObservation):
         np.cumsum(np.cumsum(channels, 1, dtype=np.int32), 2, dtype=np.int32,
                   out=integral[:, 1:, 1:])
         # Every scale's blocks at once (S scales x side rows x side columns): one gather per
-        # corner of the integral images instead of one per corner and scale, which halved the
-        # planes' time (a decision's largest part; docs/benchmark.md, "Decision time").
+        # corner of the integral images instead of one per corner and scale: about a third less
+        # time for the planes, a decision's largest part (0.54 against 0.79 ms on a 64 x 64
+        # map; docs/benchmark.md, "Decision time after the same wait for every planner").
         top = np.clip(robot[0] + self._low, 0, rows)[:, :, None]
         bottom = np.clip(robot[0] + self._high, 0, rows)[:, :, None]
         left = np.clip(robot[1] + self._low, 0, cols)[:, None, :]
