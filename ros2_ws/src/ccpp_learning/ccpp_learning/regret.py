@@ -15,12 +15,14 @@ scripts/tie_study.py measures them (docs/benchmark.md §1b).
 
 from pathlib import Path
 from typing import Callable, List, Optional, Sequence, Tuple
+import zlib
 
 import numpy as np
 import torch
 
 from ccpp_learning.teachers import make_teacher, rule_for, teacher_for
-from ccpp_planner.dqn.observation import MultiScaleObservation
+from ccpp_planner.dqn.observation import MultiScaleObservation, plans_a_tour
+from ccpp_planner.dqn.policy_file import load_policy
 from ccpp_planner.game.coverage_game import CoverageGames
 from ccpp_planner.game.maps import Episode
 from ccpp_planner.game.search import blocked_moves
@@ -61,13 +63,15 @@ def moves_to_finish(episode: Episode, known: np.ndarray, robot, left: int,
 
 
 def play_departures(driver_file: str, teacher: Callable[[], Policy], episode: Episode,
-                    each_state: Optional[Callable] = None) -> Tuple[int, List[tuple]]:
+                    each_state: Optional[Callable] = None,
+                    label: Callable[[], bool] = lambda: True) -> Tuple[int, List[tuple]]:
     """Play `episode` with dqn+safety of `driver_file` (empty: the shipped set) beside `teacher()`.
 
-    Return the driver's moves and, for each move where the teacher would have made another,
-    (what `each_state(game)` gave at that state, the known map, the robot's cell, the driver's
-    move, the teacher's move, the teacher's moves to finish after each of the two).
-    `each_state` is called at every state (an observation keeps its heading that way).
+    Return the driver's moves and, for each move where the teacher would have made another and
+    `label()` says yes, (what `each_state(game)` gave at that state, or the driver's own
+    observation (planes (1, C, h, w), features (1, F)) without it, the known map, the robot's
+    cell, the driver's move, the teacher's move, the teacher's moves to finish after each of
+    the two). `each_state` is called at every state (an observation keeps its heading that way).
     """
     rows, cols = episode.obstacles.shape
     game = CoverageGames(1, rows, cols)
@@ -84,29 +88,39 @@ def play_departures(driver_file: str, teacher: Callable[[], Policy], episode: Ep
         seen = each_state(game) if each_state is not None else None
         known, left = game.known[0].copy(), int(game.budget_left[0])
         robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
-        action, own = driver.act(known, robot, left), beside.act(known, robot, left)
+        planes, features, q = driver.observe(known, robot, left)  # as driver.act does
+        action, own = driver.decide(q, known, robot), beside.act(known, robot, left)
         if action != own:
             beside.moved(action)  # it follows the robot, as in the DAgger labels
-            after = moves_to_finish(episode, known, robot, left, [action, own], teacher)
-            found.append((seen, known, robot, action, own, after))
+            if label():
+                after = moves_to_finish(episode, known, robot, left, [action, own], teacher)
+                found.append((seen if each_state is not None else (planes[None], features[None]),
+                              known, robot, action, own, after))
         return np.array([action])
     play_games(game, decide)
     return int(game.moves[0]), found
 
 
 def departure_labels(driver_file: str, teacher: str, episodes: Sequence[Episode],
-                     tie_rule: str = '') -> Optional[tuple]:
+                     tie_rule: str = '', keep: float = 1.0) -> Optional[tuple]:
     """Label the driver's departures from the teacher in `episodes`.
 
     Return (planes, features, regret scores, teacher's-move scores, regrets), one row per
-    departure, or None where the driver never departs. Regret scores are minus the moves to
+    labelled departure, or None where there is none. Regret scores are minus the moves to
     finish for the two moves played on, WORSE for the other legal moves and NaN for blocked
     ones; the teacher's-move scores are plain DAgger's (1 for its move, 0 for the other legal
     ones) on the same states. `teacher` names a registered planner, or one per map size, and
     `tie_rule` its rule per family, as ccpp-train-scale's options do (`teacher_for`, `rule_for`).
+
+    The observation is v3's, built beside the driver, or, for a v4 driver, the driver's own:
+    its tour move is what the driver's own planner would do. `keep` is the share
+    of the departures labelled, drawn per game from its map id: a known-tour teacher's two
+    rollouts cost about as much as a game of its own.
     """
     torch.set_num_threads(1)
     observation = MultiScaleObservation()
+    # A v4 driver's own observation: its tour move is planned by the driver's own planners.
+    driver_observes = bool(driver_file) and plans_a_tour(load_policy(Path(driver_file))[1])
 
     def observe(game):
         return observation.build(game.known[:1], game.robot[:1].copy(),
@@ -116,8 +130,10 @@ def departure_labels(driver_file: str, teacher: str, episodes: Sequence[Episode]
         name = teacher_for(teacher, episode.obstacles.shape, episode.map_id)
         rule = rule_for(tie_rule, episode.map_id)
         observation.reset([0])
+        draw = np.random.default_rng(zlib.crc32(episode.map_id.encode()))
         _, found = play_departures(driver_file, lambda: make_teacher(name, rule), episode,
-                                   observe)
+                                   None if driver_observes else observe,
+                                   lambda: keep >= 1.0 or bool(draw.random() < keep))
         for (planes, features), known, robot, action, own, after in found:
             worse = np.where(blocked_moves(known, robot), np.nan,
                              min(WORSE, -float(after.max()) - 1.0)).astype(np.float32)

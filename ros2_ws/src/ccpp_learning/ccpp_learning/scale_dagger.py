@@ -109,6 +109,9 @@ class ScaleConfig:
     regret_repeat: int = 2
     "Times each regret round's departures are repeated among the labels."
     regret_epochs: int = 3
+    regret_keep: float = 1.0
+    ('Share of the departures labelled, drawn per game (1: all). A known-tour teacher plays on '
+     'about 10 s from each departure of a 40-48 cell floor; v4 runs label a share.')
     observation: int = 3
     ('ccpp observation version of the network: 3 (the known map at four scales) or 4 (v3 plus '
      "the first move towards a known-tour plan's target, ccpp_planner.dqn.observation).")
@@ -270,9 +273,8 @@ def evaluate(model: Path, episodes: Sequence[Episode]) -> Tuple[float, float, fl
 
 def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
     """Run (or resume) the rounds; return the exported best policy."""
-    if regret_rounds(config) and config.observation != 3:
-        raise SystemExit('--regret-games: regret rounds label v3 observations only '
-                         '(ccpp_learning.regret); leave --observation at 3')
+    if regret_rounds(config) and not 0.0 < config.regret_keep <= 1.0:
+        raise SystemExit(f'--regret-keep {config.regret_keep}: a share in (0, 1]')
     if regret_rounds(config) and 'privileged' in config.teacher:
         raise SystemExit(f'--regret-games: the teacher plays on from both moves, so it must be a '
                          f'registered planner, not {config.teacher}')
@@ -386,7 +388,8 @@ def label_departures(config: ScaleConfig, run_dir: Path, index: int, driver: Pat
     fanout = FanOut(config.jobs, config.ray or None)
     try:
         getters = fanout.submit_all(departure_labels, [
-            (str(driver), config.teacher, shares[j], config.tie_rule) for j in todo])
+            (str(driver), config.teacher, shares[j], config.tie_rule, config.regret_keep)
+            for j in todo])
         for j, get in tqdm(zip(todo, getters), desc=f'regret round {index}', total=len(shares),
                            initial=len(shares) - len(todo), unit='share'):
             part = get()  # (planes, features, scores, ...): training reads the first three

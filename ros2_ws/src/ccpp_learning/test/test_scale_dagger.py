@@ -190,6 +190,29 @@ def test_an_interrupted_regret_round_labels_only_the_shares_it_lacks(dagger_run,
     assert not (resumed_dir / 'regret-0-shares').exists()
 
 
+def test_a_v4_drivers_departures_carry_its_own_tour_move_and_a_share_labels_some_of_them():
+    from ccpp_planner.dqn.observation import EgocentricFeatures
+    from ccpp_planner.game.maps import parse_map_spec
+    from ccpp_planner.policies.dqn import default_model
+    v4 = str(default_model().parent / 'ccpp_v4_late.pt')
+    episodes = list(parse_map_spec('garden:2:40:12'))
+    every = departure_labels(v4, 'warnsdorff-bt', episodes)
+    assert every is not None and every[1].shape[1] == 34  # v4 features, not v3's 30
+    # The state's tour move is the driver's own planner's: one move, in every departure.
+    assert (every[1][:, EgocentricFeatures.TOUR_FIRST_MOVE].sum(axis=1) == 1).all()
+    some = departure_labels(v4, 'warnsdorff-bt', episodes, keep=0.4)
+    assert some is not None and 0 < len(some[0]) < len(every[0])
+    # The driver plays the same game whatever is labelled: the share's rows are rows of all.
+    rows = {(p.tobytes(), f.tobytes(), s.tobytes()) for p, f, s in zip(*every[:3])}
+    assert all((p.tobytes(), f.tobytes(), s.tobytes()) in rows for p, f, s in zip(*some[:3]))
+
+
+def test_regret_rounds_refuse_a_share_of_departures_outside_zero_to_one(tmp_path):
+    with pytest.raises(SystemExit, match='regret-keep'):
+        main(['--run-name', 'r', '--regret-games', '2', '--regret-keep', '0',
+              '--runs', str(tmp_path)])
+
+
 def test_regret_rounds_refuse_a_teacher_that_cannot_play_on(tmp_path):
     with pytest.raises(SystemExit, match='registered planner'):
         main(['--run-name', 'r', '--teacher', 'privileged-rollout', '--regret-games', '2',

@@ -475,13 +475,22 @@ class PlannerNode(ManagedNode):
         array = DiagnosticArray()
         array.header.stamp = stamp
         array.status = [entry, inputs]
-        if self.plan_worker is not None:
-            failure = self.run.worker_failure if self.run is not None else None
-            array.status.append(DiagnosticStatus(
-                level=DiagnosticStatus.WARN if failure else DiagnosticStatus.OK,
-                name='ccpp_planner: plan worker', hardware_id='ccpp',
-                message=f'{failure}: planning in the decision' if failure
-                else f'planning ahead (pid {self.plan_worker.pid})'))
+        worker = self.plan_worker
+        if worker is not None:
+            # OK while a process plans ahead, a restarted one too; WARN while the decision plans.
+            status = DiagnosticStatus(name='ccpp_planner: plan worker', hardware_id='ccpp')
+            if worker.pid is not None:
+                status.level = DiagnosticStatus.OK
+                status.message = f'planning ahead (pid {worker.pid})' + (
+                    f', restarted after {worker.deaths} death{"s" if worker.deaths > 1 else ""}'
+                    if worker.deaths else '')
+            else:
+                status.level = DiagnosticStatus.WARN
+                status.message = f'{worker.failure}: planning in the decision' + (
+                    ' until it is restarted' if worker.restarting else '')
+            status.values = [KeyValue(key='deaths', value=str(worker.deaths)),
+                             KeyValue(key='restarts left', value=str(worker.restarts_left))]
+            array.status.append(status)
         return array
 
     def destroy_node(self) -> None:

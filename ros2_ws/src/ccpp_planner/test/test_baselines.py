@@ -223,7 +223,8 @@ def test_known_tour_plays_on_unchanged_when_its_plan_worker_is_gone():
 
 def test_known_tour_plays_on_unchanged_when_its_plan_worker_process_is_killed_mid_game():
     # The worker dies (killed, out of memory) part way through: the plans are made in the
-    # decision from then on, no move changes, and the worker says what became of it.
+    # decision until a fresh worker is ready, no move changes, and the worker says what
+    # became of it (the restart itself: test_plan_worker.py).
     episode = next(iter(parse_map_spec('rooms:1:6:16')))
     alone = play_episode(make_policy('known-tour'), episode)
     worker = start_plan_worker()
@@ -242,4 +243,4 @@ def test_known_tour_plays_on_unchanged_when_its_plan_worker_process_is_killed_mi
     finally:
         worker.shutdown()
     assert len(told) > 20 and killed.path == alone.path
-    assert worker.failure is not None and 'died' in worker.failure
+    assert worker.failure is not None and 'died' in worker.failure and worker.deaths == 1

@@ -298,3 +298,35 @@ def test_the_policy_is_told_the_cell_of_each_move_as_it_is_chosen_the_safety_lay
     run.start()
     run.control(0.0)
     assert run.policy.heading == [(run.target, worker)] and run.target != (0, 1)
+
+
+class WorkerState:
+    """What a PlanWorker says of itself (its process: test_plan_worker.py)."""
+
+    def __init__(self) -> None:
+        self.pid, self.deaths, self.restarting, self.failure = 41, 0, False, None
+
+
+def test_each_death_of_the_plan_worker_is_one_warning_and_each_return_one_info_event():
+    worker = WorkerState()
+    run = CoverageRun(CoverageMap(3, 3, 1.0, 0.0, 0.0), Heeding(UP), 10, LIMITS,
+                      plan_worker=worker)
+    run.map.states[:] = FREE
+    feed(run, Pose2D(1.5, 1.5, 0.0), 0.0, grid=False)
+    run.start()
+
+    def worker_events(now):
+        return [(e.level, e.text) for e in run.control(now).events if 'plan worker' in e.text]
+    assert worker_events(0.0) == []
+    worker.pid, worker.deaths, worker.restarting = None, 1, True
+    worker.failure = 'the plan worker process died (killed)'
+    (level, text), = worker_events(0.05)
+    assert level == 'warning' and 'died (killed)' in text and 'until it is restarted' in text
+    assert worker_events(0.1) == []  # told once
+    worker.pid, worker.restarting = 57, False
+    (level, text), = worker_events(0.15)
+    assert level == 'info' and 'back (pid 57, after 1 death)' in text
+    assert worker_events(0.2) == []
+    worker.pid, worker.deaths = None, 2  # and the restarts are spent
+    (level, text), = worker_events(0.25)
+    assert level == 'warning' and 'not restarted again' in text

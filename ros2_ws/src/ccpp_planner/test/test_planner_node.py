@@ -118,9 +118,10 @@ def test_a_planner_that_plans_ahead_has_its_plans_made_in_a_worker_process_and_c
 
 
 @pytest.mark.slow
-def test_a_plan_worker_killed_mid_run_is_reported_and_the_run_still_covers(ros):
-    # The worker process dies (killed, out of memory): the node says so once, in its log and in
-    # /diagnostics, and the policy plans in the decision from then on.
+def test_a_plan_worker_killed_mid_run_is_reported_restarted_and_the_run_still_covers(ros):
+    # The worker process dies (killed, out of memory): the node says so, in its log and in
+    # /diagnostics, the policy plans in the decision until a fresh worker is ready, and the
+    # diagnostics say OK again once it is.
     obstacles = np.zeros((4, 5), dtype=bool)
     obstacles[2, 1:3] = True
     world = GridWorld(ros, obstacles, start=(0, 0))
@@ -146,6 +147,10 @@ def test_a_plan_worker_killed_mid_run_is_reported_and_the_run_still_covers(ros):
     assert ros.spin_until(lambda: any(status.level == DiagnosticStatus.WARN
                                       and 'died' in status.message
                                       for status in plan_worker_status()), 5.0)
+    assert ros.spin_until(lambda: worker.pid is not None and plan_worker_status()[-1].level
+                          == DiagnosticStatus.OK, 30.0), worker.failure
+    assert 'restarted after 1 death' in plan_worker_status()[-1].message
+    assert worker.deaths == 1
 
 
 @pytest.mark.slow

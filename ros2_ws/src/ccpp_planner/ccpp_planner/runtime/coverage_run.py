@@ -28,7 +28,8 @@ approach, nearer than its minimum range, the stall stop catches.
 With a plan worker (`plan_worker`, ccpp_planner.runtime.plan_worker), a policy that plans ahead
 is told the cell of each move as it is chosen (`Policy.heading_for`) and makes its next plan
 there while the robot drives; its moves are the same as without the worker. If the worker
-dies, the policy plans in the decision itself, and the run reports it once, as a warning event.
+dies, the policy plans in the decision itself until the worker is back (PlanWorker restarts it),
+and the run reports each death as a warning event and each return as an info event.
 
 The run ends DONE when no reachable known cell is unvisited and no frontier is left
 ("complete"), when the budget is spent, or when the robot is boxed in.
@@ -148,7 +149,8 @@ class CoverageRun:
         self._look_started: Optional[float] = None
         self._move_started = 0.0
         self._progress: Optional[Tuple[float, Pose2D]] = None  # (since, pose) while commanded
-        self._worker_failure_told = False
+        self._worker_deaths_told = 0
+        self._worker_pid_told: Optional[int] = getattr(plan_worker, 'pid', None)
 
     # Inputs --------------------------------------------------------------------------------
     def odometry(self, pose: Pose2D, now: float) -> None:
@@ -237,16 +239,29 @@ class CoverageRun:
         decision = self._decide(now)
         if decision.velocity is None or decision.velocity == STOP:
             self._progress = None
-        failure = self.worker_failure
-        if failure and not self._worker_failure_told:
-            self._worker_failure_told = True
-            decision.events.append(Event('warning', f'{failure}: each plan is made in the '
-                                                    'decision from now on, the moves unchanged'))
+        decision.events.extend(self._worker_events())
         return decision
+
+    def _worker_events(self) -> List[Event]:
+        """Return the events of the plan worker's deaths and returns since the last call."""
+        worker, events = self.plan_worker, []
+        deaths, pid = getattr(worker, 'deaths', 0), getattr(worker, 'pid', None)
+        if deaths > self._worker_deaths_told:
+            self._worker_deaths_told = deaths
+            again = ('until it is restarted' if getattr(worker, 'restarting', False)
+                     or pid is not None else 'from now on (it is not restarted again)')
+            events.append(Event('warning', f'{self.worker_failure}: each plan is made in the '
+                                           f'decision {again}, the moves unchanged'))
+        if pid is not None and pid != self._worker_pid_told:
+            events.append(Event('info', f'the plan worker is back (pid {pid}, after {deaths} '
+                                        f'death{"s" if deaths > 1 else ""}): plans are made '
+                                        'ahead again'))
+        self._worker_pid_told = pid
+        return events
 
     @property
     def worker_failure(self) -> Optional[str]:
-        """What became of the plan worker, if it died (PlanWorker.failure); else None."""
+        """What became of the plan worker when it last died (PlanWorker.failure); else None."""
         return getattr(self.plan_worker, 'failure', None)
 
     def _stalled(self, now: float) -> bool:
