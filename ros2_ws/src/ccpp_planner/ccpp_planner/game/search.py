@@ -7,11 +7,15 @@ import numpy as np
 
 from ccpp_planner.game.grid import ACTION_STEPS, Cell, FREE, OBSTACLE, UNKNOWN, VISITED
 
+STEPS = tuple((int(d_row), int(d_col)) for d_row, d_col in ACTION_STEPS)
+("Each action's (row, column) step as Python ints: the searches below run once or more a "
+ "decision, and numpy's scalars, or a conversion on every call, cost them a third of their time.")
+
 
 def action_towards(robot: Cell, cell: Cell) -> int:
     """Return the action that moves from `robot` to the 4-neighbour `cell`."""
     step = (cell[0] - robot[0], cell[1] - robot[1])
-    for action, (d_row, d_col) in enumerate(ACTION_STEPS.tolist()):
+    for action, (d_row, d_col) in enumerate(STEPS):
         if (d_row, d_col) == step:
             return action
     raise ValueError(f'{cell} is not a 4-neighbour of {robot}')
@@ -21,7 +25,7 @@ def blocked_moves(known: np.ndarray, robot: Sequence[int]) -> np.ndarray:
     """Return, per action, whether it leads into a known obstacle or across the border."""
     rows, cols = known.shape
     blocked = np.zeros(4, dtype=bool)
-    for action, (d_row, d_col) in enumerate(ACTION_STEPS.tolist()):
+    for action, (d_row, d_col) in enumerate(STEPS):
         row, col = robot[0] + d_row, robot[1] + d_col
         blocked[action] = not (0 <= row < rows and 0 <= col < cols) or known[row, col] == OBSTACLE
     return blocked
@@ -57,7 +61,7 @@ def path_to_nearest_unvisited(known: np.ndarray, robot: Cell,
     than building a scipy.sparse.csgraph graph for every decision.
     """
     rows, cols = known.shape
-    steps = [tuple(ACTION_STEPS[a]) for a in first_actions]
+    steps = [STEPS[a] for a in first_actions]
     parent = {robot: robot}
     frontier = deque([robot])
     while frontier:
@@ -86,7 +90,7 @@ def onward_degree(known: np.ndarray, cell: Cell, came_from: Cell) -> int:
     """
     rows, cols = known.shape
     degree = 0
-    for d_row, d_col in ACTION_STEPS.tolist():
+    for d_row, d_col in STEPS:
         row, col = cell[0] + d_row, cell[1] + d_col
         if (row, col) != came_from and 0 <= row < rows and 0 <= col < cols and (
                 known[row, col] == FREE or known[row, col] == UNKNOWN):
