@@ -63,6 +63,37 @@ def test_each_block_holds_the_fraction_of_its_cells_in_each_channel():
     assert far[OBSTACLE_OR_OUTSIDE] == 255 and far[1:].sum() == 0
 
 
+def blocks_counted_one_by_one(known, robot, k=5):
+    """The planes by their definition: count each block's cells, channel by channel."""
+    rows, cols = known.shape
+    unknown = np.pad(known == UNKNOWN, 1)
+    beside = unknown[:-2, 1:-1] | unknown[2:, 1:-1] | unknown[1:-1, :-2] | unknown[1:-1, 2:]
+    channels = [known == OBSTACLE, known == FREE, known == VISITED, known == UNKNOWN,
+                beside & ((known == FREE) | (known == VISITED))]
+    planes = np.zeros((20, 2 * k + 1, 2 * k + 1), dtype=np.uint8)
+    for s, b in enumerate(MultiScaleObservation.SCALES):
+        for i in range(2 * k + 1):
+            for j in range(2 * k + 1):
+                top, left = robot[0] + (i - k) * b - b // 2, robot[1] + (j - k) * b - b // 2
+                cells = [(r, c) for r in range(top, top + b) for c in range(left, left + b)]
+                inside = [(r, c) for r, c in cells if 0 <= r < rows and 0 <= c < cols]
+                for channel, plane in enumerate(channels):
+                    count = sum(int(plane[cell]) for cell in inside)
+                    if channel == OBSTACLE_OR_OUTSIDE:
+                        count += len(cells) - len(inside)
+                    planes[5 * s + channel, i, j] = level(count / len(cells))
+    return planes
+
+
+@pytest.mark.parametrize('shape, robot', [((64, 64), (30, 30)), ((23, 41), (0, 40)),
+                                          ((5, 70), (4, 1)), ((50, 3), (26, 2))])
+def test_the_planes_are_every_blocks_fractions_counted_one_by_one(shape, robot):
+    # Built fast (the map summed into 3 x 3 blocks, one integral image); checked by definition.
+    known = random_known(np.random.default_rng(sum(shape)), *shape)
+    planes, _ = observe(MultiScaleObservation(), known, robot)
+    assert (planes == blocks_counted_one_by_one(known, robot)).all()
+
+
 def test_the_coarsest_scale_sees_all_of_a_64_by_64_area_from_any_cell():
     known = np.full((64, 64), FREE, dtype=np.uint8)
     for robot in [(0, 0), (63, 63), (0, 63), (31, 17)]:
