@@ -64,7 +64,7 @@ def test_each_block_holds_the_fraction_of_its_cells_in_each_channel():
 
 
 def blocks_counted_one_by_one(known, robot, k=5):
-    """The planes by their definition: count each block's cells, channel by channel."""
+    """Return the planes by their definition: each block's cells counted, channel by channel."""
     rows, cols = known.shape
     unknown = np.pad(known == UNKNOWN, 1)
     beside = unknown[:-2, 1:-1] | unknown[2:, 1:-1] | unknown[1:-1, :-2] | unknown[1:-1, 2:]
