@@ -110,8 +110,9 @@ class ScaleConfig:
     "Times each regret round's departures are repeated among the labels."
     regret_epochs: int = 3
     regret_keep: float = 1.0
-    ('Share of the departures labelled, drawn per game (1: all). A known-tour teacher plays on '
-     'about 10 s from each departure of a 40-48 cell floor; v4 runs label a share.')
+    ('Share of the departures labelled, drawn per game (1: all). Its two rollouts from a '
+     'departure early in a 40 x 40 room took a known-tour teacher 105 s on one core '
+     '(docs/training.md), so a v4 run on floors labels a share.')
     observation: int = 3
     ('ccpp observation version of the network: 3 (the known map at four scales) or 4 (v3 plus '
      "the first move towards a known-tour plan's target, ccpp_planner.dqn.observation).")
