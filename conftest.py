@@ -14,11 +14,15 @@ import pytest
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'OFF'
 
 _domain_ids = itertools.count((os.getpid() * 7) % 80)
+# Under pytest-xdist each worker takes the ids of its own residue, so that two tests running at
+# once in two workers never share a domain.
+_WORKER = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:])
+_WORKERS = int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1'))
 
 
 def fresh_domain_id() -> int:
     """Return a ROS domain id not used by another test of this run (10..99)."""
-    return 10 + next(_domain_ids) % 90
+    return 10 + _WORKER + _WORKERS * (next(_domain_ids) % (90 // _WORKERS))
 
 
 class RosHarness:

@@ -89,6 +89,8 @@ class ScaleConfig:
     ray: str = ''
     'Label over Ray: auto, local or a cluster address (ccpp_learning.fanout); empty: the pool.'
     eval_maps: int = 10
+    eval_size: int = 32
+    'Side of the held-out gardens (seed 500) that score each round.'
     seed: int = 1
     ensemble: str = ''
     ('Rounds whose networks policy.pt averages (a QEnsemble), as 1,2,3; empty: the best round '
@@ -285,7 +287,7 @@ def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
     torch.set_num_threads(1)
     spec = scale_spec(config.observation)
     network = make_network(spec)
-    held_out = list(parse_map_spec(f'garden:{config.eval_maps}:500:32'))
+    held_out = list(parse_map_spec(f'garden:{config.eval_maps}:500:{config.eval_size}'))
     log_path = run_dir / 'rounds.csv'
     done = sorted(int(p.stem.split('-')[1]) for p in run_dir.glob('network-*.pt'))
     if config.warm_start and not done:

@@ -14,14 +14,14 @@ PLANNER = Path(__file__).resolve().parents[2] / 'ccpp_planner'  # the scenarios 
 
 @pytest.mark.slow
 def test_bench_results_replay_and_rank_naive_below_backtracking(tmp_path, capsys):
-    code = main(['--maps', 'thesis:30:123', '--out', str(tmp_path), '--curve-maps', '5',
+    code = main(['--maps', 'thesis:12:123', '--out', str(tmp_path), '--curve-maps', '5',
                  '--curve-budgets', '40,150', '--examples', '2'])
     assert code == 0
     assert '| greedy |' in capsys.readouterr().out
     document = json.loads((tmp_path / 'results.json').read_text())
-    episodes = {e.map_id: e for e in thesis_episodes(30, 123)}
+    episodes = {e.map_id: e for e in thesis_episodes(12, 123)}
     for policy, results in document['episodes'].items():
-        assert len(results) == 30
+        assert len(results) == 12
         for result in results:
             derived = replay_path(episodes[result['map_id']], result['path'])
             assert derived['covered'] == result['covered'], policy

@@ -36,7 +36,7 @@ def test_the_teacher_never_names_a_blocked_move_best():
 
 def test_a_run_resumes_after_its_last_round_and_exports_a_loadable_policy(tmp_path):
     common = ['--run-name', 'tiny', '--games', '2', '--families', 'thesis:10',
-              '--eval-maps', '1', '--epochs', '2', '--runs', str(tmp_path)]
+              '--eval-maps', '1', '--eval-size', '16', '--epochs', '2', '--runs', str(tmp_path)]
     assert main(common + ['--rounds', '1']) == 0
     assert main(common + ['--rounds', '2']) == 0
     with open(tmp_path / 'tiny' / 'rounds.csv') as stream:
@@ -134,7 +134,8 @@ def test_a_log_begun_by_an_older_version_keeps_its_columns_when_a_run_resumes(tm
 
 
 REGRET_RUN = ['--run-name', 'regret', '--games', '2', '--families', 'thesis:10', '--rounds', '1',
-              '--eval-maps', '1', '--epochs', '2', '--teacher', 'warnsdorff-learned',
+              '--eval-maps', '1', '--eval-size', '16', '--epochs', '2',
+              '--teacher', 'warnsdorff-learned',
               '--regret-families', 'garden:12', '--regret-sample', '100', '--regret-epochs', '1']
 
 
@@ -234,7 +235,8 @@ def test_a_v4_run_warm_started_from_v3_begins_as_v3_and_learns_the_tour_move(tmp
     from ccpp_planner.policies.dqn import default_model
     v3 = default_model().parent / 'ccpp_v3_scale.pt'
     assert main(['--run-name', 'warm', '--runs', str(tmp_path), '--rounds', '2', '--games', '2',
-                 '--families', 'rooms:12', '--eval-maps', '1', '--epochs', '1',
+                 '--families', 'rooms:12', '--eval-maps', '1', '--eval-size', '16',
+                 '--epochs', '1',
                  '--observation', '4', '--warm-start', 'ccpp_v3_scale.pt',
                  '--teacher', 'known-tour']) == 0
     run = tmp_path / 'warm'

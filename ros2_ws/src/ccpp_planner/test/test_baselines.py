@@ -19,7 +19,12 @@ from ccpp_planner.runtime.plan_worker import start_plan_worker
                                   'known-tour'])
 def test_backtracking_planners_cover_every_reachable_cell_given_enough_budget(name):
     policy = make_policy(name)
-    for episode in thesis_episodes(30, seed=2) + garden_episodes(2, seed=4, size=24):
+    # known-tour solves a tour on the known map at every decision: on two 24 x 24 gardens that
+    # alone took 40 s of the test run, so it covers gardens of 16 and fewer thesis maps.
+    tour = name == 'known-tour'
+    episodes = (thesis_episodes(10 if tour else 30, seed=2)
+                + garden_episodes(2, seed=4, size=16 if tour else 24))
+    for episode in episodes:
         episode.budget = 10 * episode.reachable.sum()
         result = play_episode(policy, episode)
         assert result.complete, f'{name} left cells on {episode.map_id}'
