@@ -111,6 +111,8 @@ class ScaleConfig:
     regret_repeat: int = 2
     "Times each regret round's departures are repeated among the labels."
     regret_epochs: int = 3
+    regret_learning_rate: float = 0.0
+    "Learning rate of the regret rounds' fine-tunes (0: learning_rate, the DAgger rounds' rate)."
     regret_keep: float = 1.0
     ('Share of the departures labelled, drawn per game (1: all). Its two rollouts from a '
      'departure early in a 40 x 40 room took a known-tour teacher 105 s on one core '
@@ -276,6 +278,8 @@ def evaluate(model: Path, episodes: Sequence[Episode]) -> Tuple[float, float, fl
 
 def train_scale(config: ScaleConfig, runs: Path = Path('runs')) -> Path:
     """Run (or resume) the rounds; return the exported best policy."""
+    if config.regret_learning_rate < 0:
+        raise SystemExit(f'--regret-learning-rate {config.regret_learning_rate}: not below 0')
     if regret_rounds(config) and not 0.0 < config.regret_keep <= 1.0:
         raise SystemExit(f'--regret-keep {config.regret_keep}: a share in (0, 1]')
     if regret_rounds(config) and 'privileged' in config.teacher:
@@ -452,7 +456,9 @@ def train_regret(config: ScaleConfig, run_dir: Path, held_out: List[Episode],
         labels = tuple(np.concatenate([sample[i]] + [part[i] for part in departures]
                                       * config.regret_repeat) for i in range(3))
         losses = fine_tune(network, labels,  # type: ignore[arg-type]
-                           config.regret_epochs, config.learning_rate, config.margin, seed=7)
+                           config.regret_epochs,
+                           config.regret_learning_rate or config.learning_rate, config.margin,
+                           seed=7)
         export_policy(network, spec, exported,
                       {'trained_by': 'ccpp-train-scale', 'regret_round': index,
                        'fine_tunes_round': start, 'config': asdict(config)})

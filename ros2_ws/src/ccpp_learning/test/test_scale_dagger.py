@@ -171,6 +171,21 @@ def test_regret_rounds_follow_the_dagger_rounds_resume_and_export_the_last(dagge
         assert (legal[2:] == legal[-1]).all() and (legal[2:] <= min(WORSE, legal[1] - 1)).all()
 
 
+def test_a_regret_round_at_a_lower_rate_moves_the_network_less_from_the_round_it_tunes(
+        dagger_run, tmp_path):
+    moved = {}
+    for name, extra in (('full', []), ('fifth', ['--regret-learning-rate', '6e-5'])):
+        shutil.copytree(dagger_run, tmp_path / name / 'regret')
+        assert main(REGRET_RUN + ['--runs', str(tmp_path / name), '--regret-games', '1']
+                    + extra) == 0
+        start = torch.load(tmp_path / name / 'regret' / 'network-0.pt')
+        tuned = torch.load(tmp_path / name / 'regret' / 'regret-network-0.pt')
+        moved[name] = sum(float((tuned[key] - start[key]).norm() ** 2) for key in start) ** 0.5
+    assert 0 < moved['fifth'] < moved['full'] / 2, moved
+    with pytest.raises(SystemExit, match='regret-learning-rate'):
+        main(REGRET_RUN + ['--runs', str(tmp_path), '--regret-learning-rate', '-1'])
+
+
 def test_an_interrupted_regret_round_labels_only_the_shares_it_lacks(dagger_run, tmp_path):
     config = ScaleConfig(games=2, families='thesis:10', teacher='warnsdorff-learned',
                          regret_families='garden:12', regret_games='3')
