@@ -1,4 +1,4 @@
-"""ccpp-policy-latency: time one policy step (observation build + TorchScript forward) on one core.
+"""ccpp-policy-latency: time one policy step (observation build + forward) on one core.
 
 Plays greedy `dqn` steps (or `--policy NAME`'s) on seeded thesis maps (and optionally larger
 gardens) and prints the median, p99 and max of the decision time; writes JSON with --out.

@@ -121,6 +121,44 @@ def test_a_shipped_models_weights_read_back_give_its_q_values_to_train_on(name, 
     assert torch.allclose(again(planes, features), shipped(planes, features), atol=1e-5)
 
 
+@pytest.mark.parametrize('name', ['ccpp_dqn.pt', 'ccpp_v3_scale.pt', 'ccpp_v4_late.pt'])
+def test_the_shipped_perceptrons_decide_in_numpy_with_their_files_q_values(name):
+    import torch
+    from ccpp_planner.dqn.networks import NumpyQNetwork
+    from ccpp_planner.dqn.policy_file import decision_forward, load_policy
+    from ccpp_planner.policies.dqn import model_set
+
+    path = model_set(name)[-1][1]
+    scripted, spec, _ = load_policy(path)
+    forward = decision_forward(path)
+    assert isinstance(forward, NumpyQNetwork)
+    rng = np.random.default_rng(11)
+    planes = rng.integers(0, 256, (32, spec.planes, spec.height, spec.width), dtype=np.uint8)
+    features = rng.random((32, spec.features), dtype=np.float32) * 4
+    with torch.no_grad():
+        expected = scripted(torch.from_numpy(planes).float(), torch.from_numpy(features)).numpy()
+    q = forward(planes, features)
+    assert q.shape == (32, 4) and q.dtype == np.float32
+    assert np.allclose(q, expected, atol=1e-4)
+    assert (q.argmax(axis=1) == expected.argmax(axis=1)).all()
+    # One observation at a time, as the node decides, gives the same rows.
+    assert np.allclose(forward(planes[:1], features[:1]), q[:1], atol=1e-6)
+
+
+def test_an_ensemble_and_the_thesis_network_decide_as_torchscript(tmp_path):
+    import torch
+    from ccpp_planner.dqn.networks import make_network, NumpyQNetwork
+    from ccpp_planner.dqn.observation import MultiScaleObservation
+    from ccpp_planner.dqn.policy_file import decision_forward, export_policy
+    from ccpp_planner.policies.dqn import model_set
+
+    spec = MultiScaleObservation().spec
+    torch.manual_seed(4)
+    ensemble = export_policy(make_network(spec, 2), spec, tmp_path / 'two.pt')
+    for path in (ensemble, model_set('thesis_dqn.pt')[-1][1]):
+        assert not isinstance(decision_forward(path), NumpyQNetwork)
+
+
 def test_an_ensemble_plays_the_mean_q_values_of_its_members_and_reads_back_member_by_member(
         tmp_path):
     import torch

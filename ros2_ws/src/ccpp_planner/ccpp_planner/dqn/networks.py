@@ -5,8 +5,13 @@
   features with a dueling head; one network runs on maps of any size.
 
 Either can be a `QEnsemble`: the mean Q-values of several networks of one preset.
+
+`NumpyQNetwork` is the ccpp perceptron's forward pass in numpy: what the planner decides with.
 """
 
+from typing import Dict
+
+import numpy as np
 import torch
 from torch import nn
 
@@ -55,6 +60,52 @@ class EgocentricQNetwork(nn.Module):
         hidden = self.trunk(torch.cat([planes.flatten(1) * self.input_scale, features], dim=1))
         advantage = self.advantage(hidden)
         return self.value(hidden) + advantage - advantage.mean(dim=1, keepdim=True)
+
+
+class NumpyQNetwork:
+    """The forward pass of a trained `EgocentricQNetwork` in numpy, for the planner's decisions.
+
+    Deliberately not torch on the decision path: a robot decides once a move, after its core has
+    slept for about a second, and on that cold core TorchScript's dispatch of eight small
+    operators cost more than the arithmetic. Measured on v3's observations of 64 x 64 gardens,
+    one core, 500 forwards each after a 30 ms wait: TorchScript 1.056 ms median, 1.587 ms p99;
+    this class 0.676 and 0.969 ms (docs/benchmark.md, "The decision's forward in numpy").
+    Its Q-values are the network's to float rounding (largest difference 1e-6 there).
+    Training, and every file format, stay torch.
+    """
+
+    def __init__(self, weights: Dict[str, np.ndarray], input_scale: float, planes: int) -> None:
+        first = np.asarray(weights['trunk.0.weight'], dtype=np.float32).T.copy()
+        # The planes' scale (1/255 for v3 fractions) folded into their rows of the first layer.
+        first[:planes] *= np.float32(input_scale)
+        self.first, self.first_bias = first, np.asarray(weights['trunk.0.bias'], np.float32)
+        self.second = np.ascontiguousarray(np.asarray(weights['trunk.2.weight'], np.float32).T)
+        self.second_bias = np.asarray(weights['trunk.2.bias'], np.float32)
+        # Value and advantage as one (hidden, 1 + actions) layer: the value is column 0.
+        self.head = np.ascontiguousarray(np.concatenate(
+            [weights['value.weight'], weights['advantage.weight']]).astype(np.float32).T)
+        self.head_bias = np.concatenate(
+            [weights['value.bias'], weights['advantage.bias']]).astype(np.float32)
+        self.planes = planes
+
+    @classmethod
+    def from_network(cls, network: EgocentricQNetwork, spec: ObservationSpec) -> 'NumpyQNetwork':
+        """Return the numpy forward of `network` of observation `spec` (its weights copied)."""
+        weights = {name: value.detach().cpu().numpy()
+                   for name, value in network.state_dict().items()}
+        return cls(weights, network.input_scale, spec.planes * spec.height * spec.width)
+
+    def __call__(self, planes: np.ndarray, features: np.ndarray) -> np.ndarray:
+        """Return the Q-values (n, 4) of n observations: planes (n, C, h, w), features (n, F)."""
+        count = planes.shape[0]
+        inputs = np.empty((count, self.first.shape[0]), dtype=np.float32)
+        inputs[:, :self.planes] = planes.reshape(count, -1)
+        inputs[:, self.planes:] = features
+        hidden = np.maximum(inputs @ self.first + self.first_bias, 0)
+        hidden = np.maximum(hidden @ self.second + self.second_bias, 0)
+        out = hidden @ self.head + self.head_bias
+        advantage = out[:, 1:]
+        return out[:, :1] + advantage - advantage.mean(axis=1, keepdims=True)
 
 
 class QEnsemble(nn.Module):

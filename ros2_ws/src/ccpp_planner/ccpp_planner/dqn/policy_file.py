@@ -6,12 +6,14 @@ sidecar against this code and names the file in every error.
 
 import json
 from pathlib import Path
-from typing import Dict, Optional, Tuple
+from typing import Callable, Dict, Optional, Tuple
+
+import numpy as np
 
 import torch
 from torch import nn
 
-from ccpp_planner.dqn.networks import QEnsemble
+from ccpp_planner.dqn.networks import EgocentricQNetwork, make_network, NumpyQNetwork, QEnsemble
 from ccpp_planner.dqn.observation import ObservationSpec, SUPPORTED_VERSIONS
 from ccpp_planner.game.grid import ACTIONS
 
@@ -142,3 +144,33 @@ def policy_weights(path: Path, network: nn.Module) -> Dict[str, torch.Tensor]:
             raise PolicyFileError(f'policy file {path}: the recovered weights do not give its '
                                   'Q-values')
     return weights
+
+
+def decision_forward(path: Path) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """Return the forward pass (planes, features) -> Q-values (n, 4) to decide with.
+
+    A single ccpp perceptron runs in numpy (`NumpyQNetwork`: faster on a cold core); an ensemble,
+    the thesis network or a file whose weights do not read back run as TorchScript. The numpy
+    forward is checked against the file's own Q-values on random observations first.
+    """
+    module, spec, sidecar = load_policy(path)
+
+    def scripted(planes: np.ndarray, features: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return module(torch.from_numpy(planes).float(), torch.from_numpy(features)).numpy()
+
+    if spec.preset != 'ccpp' or int(sidecar.get('members', 1)) != 1:
+        return scripted
+    network = make_network(spec)
+    try:
+        policy_weights(path, network)
+    except PolicyFileError:
+        return scripted  # not the perceptron this code builds: TorchScript decides
+    assert isinstance(network, EgocentricQNetwork)
+    fast = NumpyQNetwork.from_network(network, spec)
+    generator = np.random.default_rng(0)
+    planes = generator.integers(0, 256, (8, spec.planes, spec.height, spec.width), dtype=np.uint8)
+    features = generator.random((8, spec.features), dtype=np.float32)
+    if not np.allclose(fast(planes, features), scripted(planes, features), atol=1e-4):
+        raise PolicyFileError(f'policy file {path}: its numpy forward does not give its Q-values')
+    return fast

@@ -29,7 +29,7 @@ import numpy as np
 import torch
 
 from ccpp_planner.dqn.observation import make_observation, plans_a_tour
-from ccpp_planner.dqn.policy_file import load_policy
+from ccpp_planner.dqn.policy_file import decision_forward, load_policy
 from ccpp_planner.game.grid import Cell, VISITED
 from ccpp_planner.game.search import (action_towards, blocked_moves, path_to_nearest_unvisited,
                                       route_still_valid)
@@ -71,6 +71,9 @@ class DqnPolicy(Policy):
                  patience: int = 4, seed: int = 0) -> None:
         self.models = [(side, path, *load_policy(path))
                        for side, path in model_set(str(model) if model else MODEL_SET[preset])]
+        # What each network decides with: numpy for the ccpp perceptrons (decision_forward).
+        self.forwards = {id(network): decision_forward(path)
+                         for _, path, network, *_ in self.models}
         self.model_path = ', '.join(
             f'{path}' + (f' (up to {side} cells a side)' if side else '')
             for side, path, *_ in self.models)
@@ -88,6 +91,7 @@ class DqnPolicy(Policy):
             m for m in self.models if m[0] is None or side <= m[0])
         if getattr(self, 'network', None) is not network:
             self.network, self.spec, self.sidecar = network, spec, sidecar
+            self.forward = self.forwards[id(network)]
             self.observation = make_observation(spec)
 
     def reset(self, known, robot, budget_left):
@@ -122,9 +126,7 @@ class DqnPolicy(Policy):
         """Return one game's observation (planes (C, h, w), features (F,)) and its Q-values."""
         planes, features = self.observation.build(known[None], np.array([robot]),
                                                   np.array([budget_left]))
-        with torch.no_grad():
-            q = self.network(torch.from_numpy(planes).float(), torch.from_numpy(features))
-        return planes[0], features[0], q[0].numpy()
+        return planes[0], features[0], self.forward(planes, features)[0]
 
     def q_values(self, known: np.ndarray, robot: Cell, budget_left: int) -> np.ndarray:
         """Return the network's four Q-values for one game."""
@@ -143,10 +145,8 @@ class DqnPolicy(Policy):
         cells = [(int(row), int(col)) for row, col in robots]
         observed = [policy.observation.build(known[[i]], robots[[i]], budget_left[[i]])
                     for i, policy in enumerate(policies)]
-        planes = torch.from_numpy(np.concatenate([p for p, _ in observed])).float()
-        features = torch.from_numpy(np.concatenate([f for _, f in observed]))
-        with torch.no_grad():
-            q = network(planes, features).numpy()
+        q = policies[0].forward(np.concatenate([p for p, _ in observed]),
+                                np.concatenate([f for _, f in observed]))
         return np.array([policy.decide(q[i], known[i], cells[i])
                          for i, policy in enumerate(policies)], dtype=np.int64)
 
