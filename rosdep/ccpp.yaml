@@ -45,6 +45,13 @@ python3-elkai-pip:
   ubuntu:
     pip:
       packages: [elkai]
+python3-threadpoolctl-pip:  # rosdistro has no threadpoolctl key
+  debian:
+    pip:
+      packages: [threadpoolctl]
+  ubuntu:
+    pip:
+      packages: [threadpoolctl]
 python3-ray-pip:
   debian:
     pip:

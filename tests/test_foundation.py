@@ -130,6 +130,7 @@ ROSDEP_KEYS = {
     'mcap': 'python3-mcap-pip', 'tensorboard': 'python3-tensorboard-pip',
     'numba': 'python3-numba-pip', 'elkai': 'python3-elkai-pip',
     'flask': 'python3-flask', 'ray': 'python3-ray-pip',
+    'threadpoolctl': 'python3-threadpoolctl-pip',
 }
 
 

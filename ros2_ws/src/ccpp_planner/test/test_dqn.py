@@ -145,6 +145,14 @@ def test_the_shipped_perceptrons_decide_in_numpy_with_their_files_q_values(name)
     assert np.allclose(forward(planes[:1], features[:1]), q[:1], atol=1e-6)
 
 
+def test_a_dqn_policy_decides_on_one_blas_thread():
+    from threadpoolctl import threadpool_info
+
+    make_policy('dqn+safety')
+    blas = [pool for pool in threadpool_info() if pool['user_api'] == 'blas']
+    assert blas and all(pool['num_threads'] == 1 for pool in blas)
+
+
 def test_an_ensemble_and_the_thesis_network_decide_as_torchscript(tmp_path):
     import torch
     from ccpp_planner.dqn.networks import make_network, NumpyQNetwork
