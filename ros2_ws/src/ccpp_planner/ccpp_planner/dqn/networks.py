@@ -68,7 +68,7 @@ class NumpyQNetwork:
     Deliberately not torch on the decision path: a robot decides once a move, after its core has
     slept for about a second, and on that cold core TorchScript's dispatch of eight small
     operators cost more than the arithmetic. Measured on v3's observations of 64 x 64 gardens,
-    one core, 500 forwards each after a 30 ms wait: TorchScript 1.056 ms median, 1.587 ms p99;
+    one core, 1 000 forwards each after a 30 ms wait: TorchScript 1.056 ms median, 1.587 ms p99;
     this class 0.676 and 0.969 ms (docs/benchmark.md, "The decision's forward in numpy").
     Its Q-values are the network's to float rounding (largest difference 1e-6 there).
     Training, and every file format, stay torch.

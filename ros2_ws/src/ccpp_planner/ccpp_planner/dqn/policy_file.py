@@ -9,7 +9,6 @@ from pathlib import Path
 from typing import Callable, Dict, Optional, Tuple
 
 import numpy as np
-
 import torch
 from torch import nn
 

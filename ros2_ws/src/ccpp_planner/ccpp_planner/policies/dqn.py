@@ -84,10 +84,9 @@ class DqnPolicy(Policy):
         self.route: List[Cell] = []
         self.moves_without_new_cell = 0
         torch.set_num_threads(1)  # one decision is tiny: threads only add latency
-        # The same for the numpy forward's BLAS. Unpinned, OpenBLAS ran it on two threads, which
-        # spin and took 1.5 cores for a third of the speed beside a busy core (a throwaway
-        # script: 3 000 forwards in 0.874 s of wall time and 1.138 s of CPU, against 0.335 s
-        # and 0.340 s on one thread).
+        # The same for the numpy forward's BLAS. Unpinned, OpenBLAS ran it on two threads beside
+        # a busy core: 3 000 forwards took 0.874 s of wall time and 1.138 s of CPU, against
+        # 0.335 s and 0.340 s on one thread (a throwaway script).
         threadpool_limits(1, user_api='blas')
 
     def choose(self, shape) -> None:
