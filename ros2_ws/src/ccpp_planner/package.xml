@@ -26,6 +26,7 @@
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-torch-pip</exec_depend>
   <exec_depend>python3-threadpoolctl-pip</exec_depend>
+  <exec_depend>python3-numba-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

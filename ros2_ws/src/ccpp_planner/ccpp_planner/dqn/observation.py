@@ -21,6 +21,7 @@ from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 
+from ccpp_planner.dqn.planes import block_planes, warm_up
 from ccpp_planner.game.grid import ACTION_STEPS, FREE, OBSTACLE, UNKNOWN, VISITED
 from ccpp_planner.game.search import blocked_moves, onward_degree, path_to_nearest_unvisited
 
@@ -198,8 +199,7 @@ class MultiScaleObservation(EgocentricObservation):
     channel (cells outside the map count as obstacle), stored as round(255 x sqrt(fraction)) in a
     uint8: replay memories and labels stay uint8, the network divides by 255, and the square
     root keeps one unvisited cell in a 27 x 27 block visible (9, not 0). Sums over blocks come from
-    the integral image of the map summed into 3 x 3 blocks, so a decision's cost grows only
-    gently with the map's size.
+    integral images of the map, built in one compiled loop (`ccpp_planner.dqn.planes`).
     """
 
     PLANE_SCALE = 255
@@ -212,14 +212,7 @@ class MultiScaleObservation(EgocentricObservation):
         super().__init__(window_radius, budget_scale)
         side = 2 * window_radius + 1
         self.spec = ObservationSpec('ccpp', self.PLANES, side, side, self.FEATURES, version=3)
-        offsets = np.arange(-window_radius, window_radius + 1)
-        # Per scale (rows) one past the last row (column) offset of every block, and its first
-        # (2, scales, side); the same for scales 3, 9 and 27 counted in blocks of the scale-3
-        # grid (window_planes); the blocks' area.
-        low = np.stack([offsets * b - b // 2 for b in self.SCALES])
-        self._ends = np.stack([low + np.array(self.SCALES)[:, None], low])
-        low3 = np.stack([offsets * (b // 3) - (b // 3) // 2 for b in self.SCALES[1:]])
-        self._ends3 = np.stack([low3 + np.array(self.SCALES[1:])[:, None] // 3, low3])
+        self._scales = np.array(self.SCALES, dtype=np.int64)
         self._area = (np.array(self.SCALES) ** 2)[:, None, None]
         # Every plane value by scale and block sum: round(255 sqrt(sum / area)), so that a
         # decision gathers its values instead of dividing and rooting 2420 of them.
@@ -228,63 +221,14 @@ class MultiScaleObservation(EgocentricObservation):
         self._values = np.concatenate([
             np.rint(np.sqrt(np.minimum(sums / area, 1.0)) * self.PLANE_SCALE)
             for area in self._area.ravel()]).astype(np.uint8)  # scale s from s * (largest + 1)
-        self._value_rows = (np.arange(len(self.SCALES)) * (largest + 1))[:, None, None]
+        self._value_rows = np.arange(len(self.SCALES), dtype=np.int64) * (largest + 1)
+        warm_up()
 
     def window_planes(self, known: np.ndarray, robot: Sequence[int], planes: np.ndarray) -> None:
-        rows, cols = known.shape
-        row, col = int(robot[0]), int(robot[1])
-        # The 3 x 3 blocks of scale 3 lie on a grid aligned on the robot, and the blocks of
-        # scales 9 and 27 are 3 x 3 and 9 x 9 of them. So the map is summed into that grid
-        # (strided adds), and scales 3 to 27 come from the integral image of the grid, a ninth of
-        # the map's size. Integral images of the whole map cost twice as much: their two
-        # cumulative sums were the planes' largest part.
-        pad_top, pad_left = -((row - 1) % 3) % 3, -((col - 1) % 3) % 3  # to the first grid line
-        grid_rows, grid_cols = -(-(pad_top + rows) // 3), -(-(pad_left + cols) // 3)
-        canvas = np.zeros((self.CHANNELS, 3 * grid_rows, 3 * grid_cols), dtype=np.int32)
-        channels = canvas[:, pad_top:pad_top + rows, pad_left:pad_left + cols]
-        channels[0] = known == OBSTACLE
-        channels[1] = known == FREE
-        channels[2] = known == VISITED
-        unknown = known == UNKNOWN
-        channels[3] = unknown
-        beside_unknown = np.zeros_like(unknown)
-        beside_unknown[1:] |= unknown[:-1]
-        beside_unknown[:-1] |= unknown[1:]
-        beside_unknown[:, 1:] |= unknown[:, :-1]
-        beside_unknown[:, :-1] |= unknown[:, 1:]
-        channels[4] = beside_unknown & ((known == FREE) | (known == VISITED))
-        thirds = canvas[:, 0::3] + canvas[:, 1::3] + canvas[:, 2::3]
-        grid = thirds[:, :, 0::3] + thirds[:, :, 1::3] + thirds[:, :, 2::3]
-        integral = np.zeros((self.CHANNELS, grid_rows + 1, grid_cols + 1), dtype=np.int32)
-        np.cumsum(np.cumsum(grid, 1, dtype=np.int32), 2, dtype=np.int32,
-                  out=integral[:, 1:, 1:])
-        # Grid block t holds the cells from row 3t - pad_top; the robot's own block is
-        # t = (row - 1 + pad_top) / 3. Every coarse scale's blocks at once, one gather a corner.
-        first_row, first_col = (row - 1 + pad_top) // 3, (col - 1 + pad_left) // 3
-        # Each block's last and first grid row (column), clamped to the grid: (2, 3 scales, side).
-        # np.minimum and np.maximum, not np.clip: on arrays this small np.clip's own overhead
-        # was a third of the planes' time.
-        rows3 = np.minimum(np.maximum(first_row + self._ends3, 0), grid_rows) * (grid_cols + 1)
-        cols3 = np.minimum(np.maximum(first_col + self._ends3, 0), grid_cols)
-        corners = np.take(integral.reshape(self.CHANNELS, -1),
-                          rows3[:, None, :, :, None] + cols3[None, :, :, None, :], axis=1)
-        # (channels, bottom|top, right|left, 3 scales, side, side): one gather for every corner
-        sums = np.empty((self.CHANNELS, len(self.SCALES), *planes.shape[1:]), dtype=np.int32)
-        sums[:, 1:] = corners[:, 0, 0] - corners[:, 1, 0] - corners[:, 0, 1] + corners[:, 1, 1]
-        # Scale 1 is the window of cells itself.
-        k = self.window_radius
-        sums[:, 0] = 0
-        top1, left1 = max(row - k, 0), max(col - k, 0)
-        bottom1, right1 = min(row + k + 1, rows), min(col + k + 1, cols)
-        sums[:, 0, top1 - row + k:bottom1 - row + k, left1 - col + k:right1 - col + k] = (
-            channels[:, top1:bottom1, left1:right1])
-        # The cells of each block inside the map; the rest, outside, count as obstacle.
-        rows1 = np.minimum(np.maximum(row + self._ends, 0), rows)
-        cols1 = np.minimum(np.maximum(col + self._ends, 0), cols)
-        inside = (rows1[0] - rows1[1])[:, :, None] * (cols1[0] - cols1[1])[:, None, :]
-        sums[0] += self._area - inside
-        values = np.take(self._values, sums + self._value_rows)
-        planes[:] = values.transpose(1, 0, 2, 3).reshape(planes.shape)
+        # One compiled loop (ccpp_planner.dqn.planes): integral images of the five channels, four
+        # reads a block. One dtype and layout, so numba compiles one version of it.
+        block_planes(np.ascontiguousarray(known, dtype=np.uint8), int(robot[0]), int(robot[1]),
+                     self.window_radius, self._scales, self._values, self._value_rows, planes)
 
 
 class TourObservation(MultiScaleObservation):
