@@ -156,7 +156,7 @@ class PlannerNode(ManagedNode):
         self.keepout_polygons = coverage_map.forbidden_by_polygons(
             parse_keepout_zones(p.keepout_zones))
         self.keepout_mask = np.zeros_like(self.keepout_polygons)
-        if p.plan_ahead and policy.plans_ahead:
+        if p.plan_ahead and policy.plans_ahead_on((p.map_rows, p.map_cols)):
             self.plan_worker = start_plan_worker()
             self.get_logger().info('plans ahead in a worker process while the robot drives')
         self.run = CoverageRun(coverage_map, policy, p.budget, run_limits(p), motion_limits(p),

@@ -202,10 +202,14 @@ def test_an_ensemble_plays_the_mean_q_values_of_its_members_and_reads_back_membe
 
 def test_a_v4_network_plans_its_tour_ahead_on_a_worker_with_the_same_moves():
     # The v4 network's tour feature is planned one decision late, so the node's worker can plan
-    # it while the robot drives; the shipped set has no tour and plans nothing ahead.
+    # it while the robot drives. The shipped set plans ahead only where its floor network can
+    # play: above 17 cells a side.
     from ccpp_planner.game.maps import parse_map_spec
     from ccpp_planner.runtime.plan_worker import start_plan_worker
-    assert not make_policy('dqn+safety').plans_ahead
+    shipped = make_policy('dqn+safety')
+    assert shipped.plans_ahead and shipped.plans_ahead_on((18, 10))
+    assert not shipped.plans_ahead_on((17, 17))
+    assert not make_policy('dqn+safety', model='ccpp_dqn.pt@17,ccpp_v3_scale.pt').plans_ahead
     episode = next(iter(parse_map_spec('rooms:1:6:16')))
     alone = play_episode(make_policy('dqn+safety', model='ccpp_v4_tour.pt'), episode)
     worker = start_plan_worker()

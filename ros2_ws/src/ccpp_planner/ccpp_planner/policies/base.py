@@ -3,7 +3,7 @@
 from concurrent.futures import Executor
 import copy
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -33,6 +33,10 @@ class Policy:
     def plans_ahead(self) -> bool:
         """Return whether `heading_for` begins the next plan (it then needs a worker)."""
         return False
+
+    def plans_ahead_on(self, shape: Tuple[int, int]) -> bool:
+        """Return whether the policy plans ahead on an area of `shape` (rows, cols)."""
+        return self.plans_ahead
 
     def heading_for(self, cell: Cell, worker: Optional[Executor] = None) -> None:
         """Take note that the robot now drives to `cell`, where it makes its next decision.

@@ -8,17 +8,22 @@
 
 ``dqn-rollout``, one step of rollout over dqn+safety, lives with the rollout planners.
 
-The ccpp preset is a set of two networks chosen by the area's longer side (MODEL_SET): the ccpp v2
-network (an 11 x 11 window, trained on 10 x 10 games) up to 17 cells a side, the ccpp v3 multi-
-scale network (trained on 10 x 10 to 64 x 64 areas by DAgger from warnsdorff-learned, then
-regret rounds) above. The crossing was measured with dqn+safety on gardens of the tuning seeds
-21, 22 and 23 (40 maps a size, `ccpp-bench --maps garden:40:SEED:SIDE --model ...`), moves per
-reachable cell, v2 against the shipped v3: at 16 cells (seed 21) 1.0548 / 1.0566, at 17 cells
-(seeds 22, 23) 1.0458 / 1.0393 and 1.0441 / 1.0455, at 18 cells (seeds 21, 22, 23) 1.046 / 1.0375,
-1.0395 / 1.0359 and 1.0443 / 1.0397, at 19 cells (seeds 22, 23) 1.0419 / 1.0371 and
-1.0398 / 1.0336 (docs/benchmark.md section 1b).
-A `model` of the form 'a.pt@19,b.pt' gives any such set; a bare file name is looked up among
-the shipped models.
+The ccpp preset is a set of networks (MODEL_SET). By the area's longer side: the ccpp v2 network
+(an 11 x 11 window, trained on 10 x 10 games) up to 17 cells a side, the ccpp v3 multi-scale
+network (trained on 10 x 10 to 64 x 64 areas by DAgger from warnsdorff-learned, then regret
+rounds) above. The crossing was measured with dqn+safety on gardens of the tuning seeds 21, 22
+and 23 (40 maps a size, `ccpp-bench --maps garden:40:SEED:SIDE --model ...`), moves per reachable
+cell, v2 against the shipped v3: at 16 cells (seed 21) 1.0548 / 1.0566, at 17 cells (seeds 22,
+23) 1.0458 / 1.0393 and 1.0441 / 1.0455, at 18 cells (seeds 21, 22, 23) 1.046 / 1.0375, 1.0395 /
+1.0359 and 1.0443 / 1.0397, at 19 cells (seeds 22, 23) 1.0419 / 1.0371 and 1.0398 / 1.0336
+(docs/benchmark.md section 1b). Above 17 cells, the ccpp v4 network `ccpp_v4_late.pt` (v3 plus
+the move of a tour of the known map) takes a game over once the known map looks like a building
+floor (`ccpp_planner.dqn.floor`) and plays it to the end: on the floors v3 needs 7-12 % more
+moves than that tour, on the lawns it is the best planner here (docs/benchmark.md, "The floor
+rule").
+A `model` of the form 'a.pt@19,b.pt' gives any set by size; a bare file name is looked up among
+the shipped models. A part 'c.pt@floor' adds a floor network, which plays where the set's last
+network would once the known map looks like a floor.
 """
 
 import copy
@@ -29,6 +34,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 import torch
 
+from ccpp_planner.dqn import floor as floor_rule
 from ccpp_planner.dqn.observation import make_observation, plans_a_tour
 from ccpp_planner.dqn.policy_file import decision_forward, load_policy
 from ccpp_planner.game.grid import Cell, VISITED
@@ -37,7 +43,8 @@ from ccpp_planner.game.search import (action_towards, blocked_moves, path_to_nea
 from ccpp_planner.policies.base import Policy, shipped_file
 
 MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt'}
-MODEL_SET = {'ccpp': 'ccpp_dqn.pt@17,ccpp_v3_scale.pt', 'thesis': 'thesis_dqn.pt'}
+MODEL_SET = {'ccpp': 'ccpp_dqn.pt@17,ccpp_v3_scale.pt,ccpp_v4_late.pt@floor',
+             'thesis': 'thesis_dqn.pt'}
 
 
 def default_model(preset: str = 'ccpp') -> Path:
@@ -50,8 +57,25 @@ def model_set(spec: str) -> List[Tuple[Optional[int], Path]]:
 
     A bare file name that is not a file here is looked up among the shipped models.
     """
+    choices = [(None if side is None else int(side), path)
+               for side, path in _set_parts(spec) if side != 'floor']
+    if not choices or choices[-1][0] is not None:
+        raise ValueError(f'model set {spec!r}: the last model must take any size (no @SIDE)')
+    return choices
+
+
+def floor_model(spec: str) -> Optional[Path]:
+    """Return the floor network of a model set ('...,c.pt@floor'), or None if it has none."""
+    floors = [path for side, path in _set_parts(spec) if side == 'floor']
+    if len(floors) > 1:
+        raise ValueError(f'model set {spec!r}: more than one @floor network')
+    return floors[0] if floors else None
+
+
+def _set_parts(spec: str) -> List[Tuple[Optional[str], Path]]:
+    """Return (what follows '@' or None, file) of each part of a model set, in order."""
     shipped = default_model().parent
-    choices: List[Tuple[Optional[int], Path]] = []
+    parts: List[Tuple[Optional[str], Path]] = []
     for part in (p.strip() for p in str(spec).split(',')):
         if not part:
             continue
@@ -59,10 +83,8 @@ def model_set(spec: str) -> List[Tuple[Optional[int], Path]]:
         path = Path(name)
         if not path.is_file() and path.parent == Path('.') and (shipped / name).is_file():
             path = shipped / name
-        choices.append((int(side) if at else None, path))
-    if not choices or choices[-1][0] is not None:
-        raise ValueError(f'model set {spec!r}: the last model must take any size (no @SIDE)')
-    return choices
+        parts.append((side if at else None, path))
+    return parts
 
 
 class DqnPolicy(Policy):
@@ -70,14 +92,22 @@ class DqnPolicy(Policy):
 
     def __init__(self, model: Optional[Path] = None, preset: str = 'ccpp', safety: bool = False,
                  patience: int = 4, seed: int = 0) -> None:
-        self.models = [(side, path, *load_policy(path))
-                       for side, path in model_set(str(model) if model else MODEL_SET[preset])]
+        spec = str(model) if model else MODEL_SET[preset]
+        self.models = [(side, path, *load_policy(path)) for side, path in model_set(spec)]
+        floor_path = floor_model(spec)
+        self.floor = None if floor_path is None else (floor_path, *load_policy(floor_path))
+        'The floor network (path, network, spec, sidecar), or None.'
+        self.on_floor = False
         # What each network decides with: numpy for the ccpp perceptrons (decision_forward).
         self.forwards = {id(network): decision_forward(path)
-                         for _, path, network, *_ in self.models}
+                         for path, network in [m[1:3] for m in self.models] + (
+                             [self.floor[:2]] if self.floor else [])}
         self.model_path = ', '.join(
             f'{path}' + (f' (up to {side} cells a side)' if side else '')
-            for side, path, *_ in self.models)
+            for side, path, *_ in self.models) + (
+            f', {floor_path} (on building floors)' if floor_path else '')
+        if self.floor:
+            floor_rule.warm_up()
         self.choose((1, 1))
         self.safety = safety
         self.patience = patience
@@ -99,7 +129,23 @@ class DqnPolicy(Policy):
             self.forward = self.forwards[id(network)]
             self.observation = make_observation(spec)
 
+    def watch_for_floor(self, known: np.ndarray) -> None:
+        """Hand the game to the floor network once `known` looks like a building floor.
+
+        Only where the set's last network plays (above its largest @SIDE); once handed over,
+        the floor network plays to the end of the game.
+        """
+        if (self.floor is None or self.on_floor or self.network is not self.models[-1][2]
+                or not floor_rule.looks_like_a_floor(known)):
+            return
+        self.on_floor = True
+        _, self.network, self.spec, self.sidecar = self.floor
+        self.forward = self.forwards[id(self.network)]
+        self.observation = make_observation(self.spec)
+        self.observation.reset([0])
+
     def reset(self, known, robot, budget_left):
+        self.on_floor = False
         self.choose(known.shape)
         self.observation.reset([0])
         self.route = []
@@ -115,7 +161,15 @@ class DqnPolicy(Policy):
 
     @property
     def plans_ahead(self) -> bool:
-        return any(plans_a_tour(spec) for *_, spec, _ in self.models)
+        specs = [spec for *_, spec, _ in self.models] + ([self.floor[2]] if self.floor else [])
+        return any(plans_a_tour(spec) for spec in specs)
+
+    def plans_ahead_on(self, shape) -> bool:
+        """Return whether a network that plans a tour can play on an area of `shape`."""
+        side = max(shape)
+        chosen = next(m for m in self.models if m[0] is None or side <= m[0])
+        specs = [chosen[3]] + ([self.floor[2]] if self.floor and chosen is self.models[-1] else [])
+        return any(plans_a_tour(spec) for spec in specs)
 
     def heading_for(self, cell, worker=None):
         if hasattr(self.observation, 'heading_for'):
@@ -129,6 +183,7 @@ class DqnPolicy(Policy):
     def observe(self, known: np.ndarray, robot: Cell,
                 budget_left: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return one game's observation (planes (C, h, w), features (F,)) and its Q-values."""
+        self.watch_for_floor(known)
         planes, features = self.observation.build(known[None], np.array([robot]),
                                                   np.array([budget_left]))
         return planes[0], features[0], self.forward(planes, features)[0]
@@ -144,6 +199,8 @@ class DqnPolicy(Policy):
         Rollouts step four simulated games at once; one batched forward costs about as much as
         one single forward, which was a third of a rollout's time.
         """
+        for i, policy in enumerate(policies):
+            policy.watch_for_floor(known[i])
         network = policies[0].network
         if len(policies) == 1 or any(policy.network is not network for policy in policies):
             return super().act_together(policies, known, robots, budget_left)

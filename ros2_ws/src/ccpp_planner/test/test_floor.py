@@ -1,0 +1,106 @@
+"""The floor rule: a door or a cluttered floor hands a game to the floor network, a lawn never."""
+
+import numpy as np
+import pytest
+
+from ccpp_planner.dqn.floor import CLUTTER_CELLS, floor_signs, looks_like_a_floor
+from ccpp_planner.game.grid import FREE, OBSTACLE, UNKNOWN
+from ccpp_planner.game.maps import parse_map_spec
+from ccpp_planner.policies.play import play_episode
+from ccpp_planner.policies.registry import make_policy
+
+FLOOR_SET = 'ccpp_dqn.pt@17,ccpp_v3_scale.pt,ccpp_v4_late.pt@floor'
+'The shipped set (ccpp_planner.policies.dqn.MODEL_SET).'
+LAWN_SET = 'ccpp_dqn.pt@17,ccpp_v3_scale.pt'
+'The same without its floor network.'
+
+
+def lawn(rows: int = 20, cols: int = 20) -> np.ndarray:
+    return np.full((rows, cols), FREE, dtype=np.uint8)
+
+
+@pytest.mark.parametrize('width', [1, 2, 3])
+def test_a_gap_of_one_to_three_cells_in_a_thin_wall_is_a_door(width):
+    known = lawn()
+    known[10, 2:16] = OBSTACLE
+    known[10, 8:8 + width] = FREE
+    assert floor_signs(known)[0] == 1
+    assert looks_like_a_floor(known)
+    assert looks_like_a_floor(known.T.copy())  # a wall along a column too
+
+
+def test_a_fence_a_wide_gap_a_thick_wall_or_an_unseen_side_is_no_door():
+    fence = lawn()
+    fence[10, 2:16] = OBSTACLE  # a straight fence with no gap
+    wide = fence.copy()
+    wide[10, 7:11] = FREE  # a gap of four cells
+    thick = fence.copy()
+    thick[11, 2:16] = OBSTACLE
+    thick[10:12, 8] = FREE  # a gap through a wall two cells thick
+    unseen = fence.copy()
+    unseen[10, 8] = FREE
+    unseen[11, 2:16] = UNKNOWN  # the far side of the wall not yet seen
+    stub = lawn()
+    stub[10, 2:16] = OBSTACLE
+    stub[10, 3] = FREE  # one wall cell left of the gap: a tree beside a fence, not a jamb
+    for known in (fence, wide, thick, unseen, stub):
+        assert floor_signs(known)[0] == 0
+        assert not looks_like_a_floor(known)
+
+
+def test_a_large_known_area_mostly_at_obstacles_is_a_cluttered_floor():
+    known = lawn(40, 40)
+    known[1::2, 1::3] = OBSTACLE  # pillars everywhere: almost every free cell touches one
+    doors, traversable, at_edge = floor_signs(known)
+    assert doors == 0 and traversable >= CLUTTER_CELLS and at_edge > 0.5 * traversable
+    assert looks_like_a_floor(known)
+    small = known[:12, :12].copy()  # the same clutter, fewer known cells than the rule needs
+    assert floor_signs(small)[1] < CLUTTER_CELLS and not looks_like_a_floor(small)
+
+
+@pytest.mark.parametrize('spec, floors', [
+    ('garden:30:31:32', 0), ('garden:10:31:24', 0), ('garden:5:31:64', 0),
+    ('field:10:31:48', 0), ('thesis:50:31:10', 0),
+    ('rooms:10:31:40', 10), ('rooms:10:31:24', 10), ('indoor:10:31:48', 10)])
+def test_the_generated_lawns_never_look_like_floors_and_the_floors_do(spec, floors):
+    # The whole map known: the rule's verdict at the end of a game.
+    found = [looks_like_a_floor(np.where(e.obstacles, OBSTACLE, FREE).astype(np.uint8))
+             for e in parse_map_spec(spec)]
+    assert sum(found) == floors
+
+
+def test_the_shipped_set_hands_a_room_to_the_floor_network_and_keeps_a_garden_on_v3():
+    from ccpp_planner.dqn.observation import TourObservation
+    from ccpp_planner.policies.dqn import MODEL_SET
+    assert MODEL_SET['ccpp'] == FLOOR_SET
+    room = next(iter(parse_map_spec('rooms:1:31:24')))
+    garden = next(iter(parse_map_spec('garden:1:31:24')))
+    policy = make_policy('dqn+safety')
+    assert policy.plans_ahead
+    played = play_episode(policy, room)
+    assert played.complete and played.bumps == 0
+    assert policy.on_floor and isinstance(policy.observation, TourObservation)
+    on_lawn = play_episode(policy, garden)  # the next game begins on v3 again
+    assert not policy.on_floor
+    v3 = play_episode(make_policy('dqn+safety', model=LAWN_SET), garden)
+    assert on_lawn.path == v3.path
+
+
+def test_small_areas_stay_with_the_window_network_whatever_they_look_like():
+    room = next(iter(parse_map_spec('rooms:1:31:16')))
+    policy = make_policy('dqn+safety')
+    gated = play_episode(policy, room)
+    assert not policy.on_floor
+    plain = play_episode(make_policy('dqn+safety', model=LAWN_SET), room)
+    assert gated.path == plain.path
+
+
+def test_a_model_set_names_one_floor_network_at_most():
+    from ccpp_planner.policies.dqn import default_model, floor_model, model_set
+    shipped = default_model().parent
+    assert floor_model(FLOOR_SET) == shipped / 'ccpp_v4_late.pt'
+    assert model_set(FLOOR_SET) == [(17, shipped / 'ccpp_dqn.pt'),
+                                    (None, shipped / 'ccpp_v3_scale.pt')]
+    assert floor_model('ccpp_v3_scale.pt') is None
+    with pytest.raises(ValueError, match='more than one @floor'):
+        floor_model('ccpp_v3_scale.pt,a.pt@floor,b.pt@floor')
