@@ -19,7 +19,7 @@ cell, v2 against the shipped v3: at 16 cells (seed 21) 1.0548 / 1.0566, at 17 ce
 (docs/benchmark.md section 1b). Above 17 cells, the ccpp v4 network `ccpp_v4_late.pt` (v3 plus
 the move of a tour of the known map) takes a game over once the known map looks like a building
 floor (`ccpp_planner.dqn.floor`) and plays it to the end: on the floors v3 needs 7-12 % more
-moves than that tour, on the lawns it is the best planner here (docs/benchmark.md, "The floor
+moves than that tour, on the lawns v3 is the best planner here (docs/benchmark.md, "The floor
 rule").
 A `model` of the form 'a.pt@19,b.pt' gives any set by size; a bare file name is looked up among
 the shipped models. A part 'c.pt@floor' adds a floor network, which plays where the set's last
