@@ -119,11 +119,14 @@ class DqnPolicy(Policy):
         # 0.335 s and 0.340 s on one thread (a throwaway script).
         threadpool_limits(1, user_api='blas')
 
+    def model_for(self, shape) -> tuple:
+        """Return the set's (largest side, path, network, spec, sidecar) for an area of `shape`."""
+        side = max(shape)
+        return next(m for m in self.models if m[0] is None or side <= m[0])
+
     def choose(self, shape) -> None:
         """Use the set's network for an area of `shape` (rows, cols)."""
-        side = max(shape)
-        largest, path, network, spec, sidecar = next(
-            m for m in self.models if m[0] is None or side <= m[0])
+        largest, path, network, spec, sidecar = self.model_for(shape)
         if getattr(self, 'network', None) is not network:
             self.network, self.spec, self.sidecar = network, spec, sidecar
             self.forward = self.forwards[id(network)]
@@ -166,8 +169,7 @@ class DqnPolicy(Policy):
 
     def plans_ahead_on(self, shape) -> bool:
         """Return whether a network that plans a tour can play on an area of `shape`."""
-        side = max(shape)
-        chosen = next(m for m in self.models if m[0] is None or side <= m[0])
+        chosen = self.model_for(shape)
         specs = [chosen[3]] + ([self.floor[2]] if self.floor and chosen is self.models[-1] else [])
         return any(plans_a_tour(spec) for spec in specs)
 
