@@ -142,7 +142,10 @@ class PlannerNode(ManagedNode):
 
     def stop_plan_worker(self) -> None:
         if self.plan_worker is not None:
-            self.plan_worker.shutdown(wait=False, cancel_futures=True)
+            # wait=True: the pool's manager thread closes its pipe before the interpreter exits.
+            # With wait=False, Python 3.11's exit hook could still write to that closed pipe and
+            # print a traceback on SIGINT (seen in a fresh-clone CI run).
+            self.plan_worker.shutdown(wait=True, cancel_futures=True)
             self.plan_worker = None
 
     def configure(self) -> None:
