@@ -104,3 +104,54 @@ def test_a_model_set_names_one_floor_network_at_most():
     assert floor_model('ccpp_v3_scale.pt') is None
     with pytest.raises(ValueError, match='more than one @floor'):
         floor_model('ccpp_v3_scale.pt,a.pt@floor,b.pt@floor')
+
+
+TOUR_SET = 'ccpp_dqn.pt@17,ccpp_v3_scale.pt,known-tour@floor'
+'A set whose floors a registered planner plays instead of a network.'
+
+
+def test_a_planner_named_as_the_floor_part_plays_the_floor_move_for_move_after_the_switch():
+    from ccpp_planner.game.coverage_game import CoverageGames
+    room = next(iter(parse_map_spec('rooms:1:31:24')))
+    policy = make_policy('dqn+safety', model=TOUR_SET)
+    assert policy.floor is None and policy.floor_planner.name == 'known-tour'
+    assert policy.plans_ahead and policy.plans_ahead_on((24, 24))
+    assert not policy.plans_ahead_on((16, 16))  # v2 plays there, and never hands over
+
+    def new_game():
+        game = CoverageGames(1, *room.obstacles.shape)
+        game.reset_game(0, room.obstacles, room.start, room.budget)
+        return game
+
+    def state(game):
+        return game.known[0], (int(game.robot[0, 0]), int(game.robot[0, 1])), int(
+            game.budget_left[0])
+
+    game, v3_moves = new_game(), []
+    policy.reset(*state(game))
+    while not policy.on_floor:
+        v3_moves.append(policy.act(*state(game)))
+        game.step(np.array(v3_moves[-1:]))
+    handed_over = v3_moves.pop()  # the decision that handed the game over took the tour's move
+    assert v3_moves  # v3 made the first moves
+    # From that decision on, the moves are known-tour's own: the registered planner, started on
+    # that decision's state, makes the same moves to the end.
+    twin = new_game()
+    for move in v3_moves:
+        twin.step(np.array([move]))
+    tour = make_policy('known-tour')
+    tour.reset(*state(twin))
+    assert tour.act(*state(twin)) == handed_over
+    twin.step(np.array([handed_over]))
+    while not game.done[0]:
+        game.step(np.array([policy.act(*state(game))]))
+        twin.step(np.array([tour.act(*state(twin))]))
+        assert (game.robot == twin.robot).all()
+    assert twin.done[0] and game.complete[0] and int(game.bumps[0]) == 0
+
+
+def test_a_floor_part_must_name_a_network_file_or_a_classical_planner():
+    with pytest.raises(ValueError, match='neither a network file nor a planner'):
+        make_policy('dqn+safety', model='ccpp_v3_scale.pt,no-such-planner@floor')
+    with pytest.raises(ValueError, match='a network policy cannot play the floors'):
+        make_policy('dqn+safety', model='ccpp_v3_scale.pt,dqn+safety@floor')

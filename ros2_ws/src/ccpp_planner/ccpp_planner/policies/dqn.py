@@ -23,7 +23,9 @@ moves than that tour, on the lawns v3 is the best planner here (docs/benchmark.m
 rule").
 A `model` of the form 'a.pt@19,b.pt' gives any set by size; a bare file name is looked up among
 the shipped models. A part 'c.pt@floor' adds a floor network, which plays where the set's last
-network would once the known map looks like a floor.
+network would once the known map looks like a floor. A floor part that names a classical planner
+instead ('known-tour@floor') hands the floors to that planner: from the decision the rule holds,
+its moves are the planner's own, behind the safety layer's escape route when one is under way.
 """
 
 import copy
@@ -87,6 +89,23 @@ def _set_parts(spec: str) -> List[Tuple[Optional[str], Path]]:
     return parts
 
 
+def floor_planner(part: Optional[Path]) -> Optional[Policy]:
+    """Return the registered planner a floor part names ('known-tour@floor'), else None.
+
+    A part that is a file, or ends in .pt, names a network.
+    """
+    if part is None or part.is_file() or part.suffix == '.pt':
+        return None
+    from ccpp_planner.policies.registry import make_policy, NETWORK_POLICIES  # it imports this
+    if str(part) in NETWORK_POLICIES:
+        raise ValueError(f'floor part {part}: a network policy cannot play the floors; name a '
+                         'network file (.pt) or a classical planner')
+    try:
+        return make_policy(str(part))
+    except KeyError as error:
+        raise ValueError(f'floor part {part}: neither a network file nor a planner: {error}')
+
+
 class DqnPolicy(Policy):
     """Act with a TorchScript Q-network; optionally with the safety layer of the planner node."""
 
@@ -95,7 +114,10 @@ class DqnPolicy(Policy):
         spec = str(model) if model else MODEL_SET[preset]
         self.models = [(side, path, *load_policy(path)) for side, path in model_set(spec)]
         floor_path = floor_model(spec)
-        self.floor = None if floor_path is None else (floor_path, *load_policy(floor_path))
+        self.floor_planner = floor_planner(floor_path)
+        'The registered planner that plays building floors (a floor part without .pt), or None.'
+        self.floor = None if floor_path is None or self.floor_planner else (
+            floor_path, *load_policy(floor_path))
         'The floor network (path, network, spec, sidecar), or None.'
         self.on_floor = False
         # What each network decides with: numpy for the ccpp perceptrons (decision_forward).
@@ -106,7 +128,7 @@ class DqnPolicy(Policy):
             f'{path}' + (f' (up to {side} cells a side)' if side else '')
             for side, path, *_ in self.models) + (
             f', {floor_path} (on building floors)' if floor_path else '')
-        if self.floor:
+        if self.floor or self.floor_planner:
             floor_rule.warm_up()
         self.choose((1, 1))
         self.safety = safety
@@ -132,16 +154,21 @@ class DqnPolicy(Policy):
             self.forward = self.forwards[id(network)]
             self.observation = make_observation(spec)
 
-    def watch_for_floor(self, known: np.ndarray) -> None:
+    def watch_for_floor(self, known: np.ndarray, robot: Cell, budget_left: int) -> None:
         """Hand the game to the floor network once `known` looks like a building floor.
 
         Only where the set's last network plays (above its largest @SIDE); once handed over,
         the floor network plays to the end of the game.
         """
-        if (self.floor is None or self.on_floor or self.network is not self.models[-1][2]
+        if ((self.floor is None and self.floor_planner is None) or self.on_floor
+                or self.network is not self.models[-1][2]
                 or not floor_rule.looks_like_a_floor(known)):
             return
         self.on_floor = True
+        if self.floor_planner is not None:  # it plans from here; the network stays loaded
+            self.floor_planner.reset(known, robot, budget_left)
+            return
+        assert self.floor is not None
         _, self.network, self.spec, self.sidecar = self.floor
         self.forward = self.forwards[id(self.network)]
         self.observation = make_observation(self.spec)
@@ -149,6 +176,8 @@ class DqnPolicy(Policy):
 
     def reset(self, known, robot, budget_left):
         self.on_floor = False
+        if self.floor_planner is not None:
+            self.floor_planner.reset(known, robot, budget_left)
         self.choose(known.shape)
         self.observation.reset([0])
         self.route = []
@@ -160,32 +189,47 @@ class DqnPolicy(Policy):
         twin = copy.copy(self)
         twin.observation = make_observation(self.spec)
         twin.route = []
+        if self.floor_planner is not None:
+            twin.floor_planner = self.floor_planner.clone()
         return twin
+
+    def playing_floor(self) -> bool:
+        """Return whether the floor planner (not a network) makes this game's moves now."""
+        return self.on_floor and self.floor_planner is not None
 
     @property
     def plans_ahead(self) -> bool:
         specs = [spec for *_, spec, _ in self.models] + ([self.floor[2]] if self.floor else [])
-        return any(plans_a_tour(spec) for spec in specs)
+        return any(plans_a_tour(spec) for spec in specs) or bool(
+            self.floor_planner and self.floor_planner.plans_ahead)
 
     def plans_ahead_on(self, shape) -> bool:
         """Return whether a network that plans a tour can play on an area of `shape`."""
         chosen = self.model_for(shape)
         specs = [chosen[3]] + ([self.floor[2]] if self.floor and chosen is self.models[-1] else [])
-        return any(plans_a_tour(spec) for spec in specs)
+        return any(plans_a_tour(spec) for spec in specs) or bool(
+            self.floor_planner and chosen is self.models[-1] and self.floor_planner.plans_ahead)
 
     def heading_for(self, cell, worker=None):
-        if hasattr(self.observation, 'heading_for'):
+        if self.floor_planner is not None and self.on_floor:
+            self.floor_planner.heading_for(cell, worker)
+        elif hasattr(self.observation, 'heading_for'):
             self.observation.heading_for(0, cell, worker)
 
     def moved(self, action):
         self.route = []
+        if self.floor_planner is not None and self.on_floor:
+            self.floor_planner.moved(action)
         if hasattr(self.observation, 'set_heading'):
             self.observation.set_heading(0, action)
 
     def observe(self, known: np.ndarray, robot: Cell,
                 budget_left: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return one game's observation (planes (C, h, w), features (F,)) and its Q-values."""
-        self.watch_for_floor(known)
+        self.watch_for_floor(known, robot, budget_left)
+        return self._observe(known, robot, budget_left)
+
+    def _observe(self, known, robot, budget_left) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         planes, features = self.observation.build(known[None], np.array([robot]),
                                                   np.array([budget_left]))
         return planes[0], features[0], self.forward(planes, features)[0]
@@ -202,9 +246,11 @@ class DqnPolicy(Policy):
         one single forward, which was a third of a rollout's time.
         """
         for i, policy in enumerate(policies):
-            policy.watch_for_floor(known[i])
+            policy.watch_for_floor(known[i], (int(robots[i][0]), int(robots[i][1])),
+                                   int(budget_left[i]))
         network = policies[0].network
-        if len(policies) == 1 or any(policy.network is not network for policy in policies):
+        if len(policies) == 1 or any(policy.network is not network or policy.playing_floor()
+                                     for policy in policies):
             return super().act_together(policies, known, robots, budget_left)
         cells = [(int(row), int(col)) for row, col in robots]
         observed = [policy.observation.build(known[[i]], robots[[i]], budget_left[[i]])
@@ -215,11 +261,25 @@ class DqnPolicy(Policy):
                          for i, policy in enumerate(policies)], dtype=np.int64)
 
     def act(self, known, robot, budget_left):
-        return self.decide(self.q_values(known, robot, budget_left), known, robot)
+        self.watch_for_floor(known, robot, budget_left)
+        if self.floor_planner is not None and self.on_floor:
+            move = self.floor_planner.act(known, robot, budget_left)
+            # known-tour's route is empty when nothing unvisited is in reach: the network decides
+            if getattr(self.floor_planner, 'route', None) != []:
+                return self.decide(None, known, robot, floor_move=move)
+        return self.decide(self._observe(known, robot, budget_left)[2], known, robot)
 
-    def decide(self, q: np.ndarray, known: np.ndarray, robot: Cell) -> int:
-        """Return the move for Q-values `q`: their argmax, or the safety layer's choice."""
+    def decide(self, q: Optional[np.ndarray], known: np.ndarray, robot: Cell,
+               floor_move: Optional[int] = None) -> int:
+        """Return the move for Q-values `q`: their argmax, or the safety layer's choice.
+
+        `floor_move`, the floor planner's move, replaces the argmax (`q` may then be None); the
+        safety layer's escape route, once begun, still goes first.
+        """
+        if not self.safety and floor_move is not None:
+            return floor_move
         if not self.safety:
+            assert q is not None
             return int(np.argmax(q))
         visited = int((known == VISITED).sum())
         self.moves_without_new_cell = 0 if visited > self._visited else (
@@ -233,6 +293,9 @@ class DqnPolicy(Policy):
             self.route = []
         if self.route:
             return action_towards(robot, self.route[0])
+        if floor_move is not None:
+            return floor_move
+        assert q is not None
         if self.moves_without_new_cell >= self.patience:
             path = path_to_nearest_unvisited(known, robot)
             if path is not None:
