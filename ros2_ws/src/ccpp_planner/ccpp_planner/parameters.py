@@ -31,13 +31,15 @@ class PlannerParameters:
                             read_only=True)
     model_path: str = parameter('', 'TorchScript policy of the learned planners, or a set by '
                                 "area size 'small.pt@19,large.pt' (the longer side in cells), "
-                                "with optionally a floor network 'floor.pt@floor' that takes a "
-                                'game over once the known map looks like a building floor; '
-                                'empty: the shipped set, ccpp_dqn.pt up to 17 cells a side, '
-                                'ccpp_v3_scale.pt above and ccpp_v4_late.pt on building floors',
+                                "with optionally a floor player 'floor.pt@floor' (a network) or "
+                                "'known-tour@floor' (a classical planner) that takes a game over "
+                                'once the known map looks like a building floor; empty: the '
+                                'shipped set, ccpp_dqn.pt up to 17 cells a side, ccpp_v3_scale.pt '
+                                'above and known-tour on building floors',
                                 read_only=True)
-    plan_ahead: bool = parameter(True, 'a planner that plans ahead (known-tour; a ccpp v4 '
-                                 'network, whose tour feature it plans) makes its next plan in '
+    plan_ahead: bool = parameter(True, 'a planner that plans ahead (known-tour, also on the '
+                                 "shipped set's building floors; a ccpp v4 network, whose tour "
+                                 'feature it plans) makes its next plan in '
                                  'a worker process while the robot drives, so that a decision '
                                  'costs no planning; its moves are the same either way',
                                  read_only=True)

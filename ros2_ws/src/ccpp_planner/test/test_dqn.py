@@ -202,8 +202,8 @@ def test_an_ensemble_plays_the_mean_q_values_of_its_members_and_reads_back_membe
 
 def test_a_v4_network_plans_its_tour_ahead_on_a_worker_with_the_same_moves():
     # The v4 network's tour feature is planned one decision late, so the node's worker can plan
-    # it while the robot drives. The shipped set plans ahead only where its floor network can
-    # play: above 17 cells a side.
+    # it while the robot drives. The shipped set plans ahead only where its floor player
+    # (known-tour) can play: above 17 cells a side.
     from ccpp_planner.game.maps import parse_map_spec
     from ccpp_planner.runtime.plan_worker import start_plan_worker
     shipped = make_policy('dqn+safety')

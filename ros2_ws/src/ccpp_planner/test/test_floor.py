@@ -1,4 +1,4 @@
-"""The floor rule: a door or a cluttered floor hands a game to the floor network, a lawn never."""
+"""The floor rule: a door or a cluttered floor hands a game to the floor player, a lawn never."""
 
 import numpy as np
 import pytest
@@ -9,10 +9,12 @@ from ccpp_planner.game.maps import parse_map_spec
 from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import make_policy
 
+TOUR_SET = 'ccpp_dqn.pt@17,ccpp_v3_scale.pt,known-tour@floor'
+'The shipped set (ccpp_planner.policies.dqn.MODEL_SET): known-tour plays the building floors.'
 FLOOR_SET = 'ccpp_dqn.pt@17,ccpp_v3_scale.pt,ccpp_v4_late.pt@floor'
-'The shipped set (ccpp_planner.policies.dqn.MODEL_SET).'
+'The opt-in set whose floors the v4 network plays.'
 LAWN_SET = 'ccpp_dqn.pt@17,ccpp_v3_scale.pt'
-'The same without its floor network.'
+'The same without a floor player.'
 
 
 def lawn(rows: int = 20, cols: int = 20) -> np.ndarray:
@@ -69,17 +71,21 @@ def test_the_generated_lawns_never_look_like_floors_and_the_floors_do(spec, floo
     assert sum(found) == floors
 
 
-def test_the_shipped_set_hands_a_room_to_the_floor_network_and_keeps_a_garden_on_v3():
+@pytest.mark.parametrize('model', [None, FLOOR_SET])
+def test_the_sets_hand_a_room_to_their_floor_player_and_keep_a_garden_on_v3(model):
     from ccpp_planner.dqn.observation import TourObservation
     from ccpp_planner.policies.dqn import MODEL_SET
-    assert MODEL_SET['ccpp'] == FLOOR_SET
+    assert MODEL_SET['ccpp'] == TOUR_SET
     room = next(iter(parse_map_spec('rooms:1:31:24')))
     garden = next(iter(parse_map_spec('garden:1:31:24')))
-    policy = make_policy('dqn+safety')
+    policy = make_policy('dqn+safety', model=model)
     assert policy.plans_ahead
     played = play_episode(policy, room)
-    assert played.complete and played.bumps == 0
-    assert policy.on_floor and isinstance(policy.observation, TourObservation)
+    assert played.complete and played.bumps == 0 and policy.on_floor
+    if model is None:  # the shipped set: known-tour plays, v3 stays the network
+        assert policy.playing_floor() and not isinstance(policy.observation, TourObservation)
+    else:
+        assert not policy.playing_floor() and isinstance(policy.observation, TourObservation)
     on_lawn = play_episode(policy, garden)  # the next game begins on v3 again
     assert not policy.on_floor
     v3 = play_episode(make_policy('dqn+safety', model=LAWN_SET), garden)
@@ -106,14 +112,10 @@ def test_a_model_set_names_one_floor_network_at_most():
         floor_model('ccpp_v3_scale.pt,a.pt@floor,b.pt@floor')
 
 
-TOUR_SET = 'ccpp_dqn.pt@17,ccpp_v3_scale.pt,known-tour@floor'
-'A set whose floors a registered planner plays instead of a network.'
-
-
 def test_a_planner_named_as_the_floor_part_plays_the_floor_move_for_move_after_the_switch():
     from ccpp_planner.game.coverage_game import CoverageGames
     room = next(iter(parse_map_spec('rooms:1:31:24')))
-    policy = make_policy('dqn+safety', model=TOUR_SET)
+    policy = make_policy('dqn+safety')  # the shipped set
     assert policy.floor is None and policy.floor_planner.name == 'known-tour'
     assert policy.plans_ahead and policy.plans_ahead_on((24, 24))
     assert not policy.plans_ahead_on((16, 16))  # v2 plays there, and never hands over
@@ -148,6 +150,19 @@ def test_a_planner_named_as_the_floor_part_plays_the_floor_move_for_move_after_t
         twin.step(np.array([tour.act(*state(twin))]))
         assert (game.robot == twin.robot).all()
     assert twin.done[0] and game.complete[0] and int(game.bumps[0]) == 0
+
+
+def test_the_shipped_set_plans_its_floor_tours_on_a_worker_with_the_same_moves():
+    from ccpp_planner.runtime.plan_worker import start_plan_worker
+    room = next(iter(parse_map_spec('rooms:1:32:24')))
+    alone = play_episode(make_policy('dqn+safety'), room)
+    worker = start_plan_worker()
+    try:
+        policy = make_policy('dqn+safety')
+        ahead = play_episode(policy, room, plan_worker=worker)
+    finally:
+        worker.shutdown()
+    assert policy.playing_floor() and alone.complete and ahead.path == alone.path
 
 
 def test_a_floor_part_must_name_a_network_file_or_a_classical_planner():

@@ -16,11 +16,12 @@ and 23 (40 maps a size, `ccpp-bench --maps garden:40:SEED:SIDE --model ...`), mo
 cell, v2 against the shipped v3: at 16 cells (seed 21) 1.0548 / 1.0566, at 17 cells (seeds 22,
 23) 1.0458 / 1.0393 and 1.0441 / 1.0455, at 18 cells (seeds 21, 22, 23) 1.046 / 1.0375, 1.0395 /
 1.0359 and 1.0443 / 1.0397, at 19 cells (seeds 22, 23) 1.0419 / 1.0371 and 1.0398 / 1.0336
-(docs/benchmark.md section 1b). Above 17 cells, the ccpp v4 network `ccpp_v4_late.pt` (v3 plus
-the move of a tour of the known map) takes a game over once the known map looks like a building
-floor (`ccpp_planner.dqn.floor`) and plays it to the end: on the floors v3 needs 7-12 % more
-moves than that tour, on the lawns v3 is the best planner here (docs/benchmark.md, "The floor
-rule").
+(docs/benchmark.md section 1b). Above 17 cells, the classical planner `known-tour` (a tour of
+the known map) takes a game over once the known map looks like a building floor
+(`ccpp_planner.dqn.floor`) and plays it to the end: on the floors v3 needs 7-12 % more moves than
+that tour and no network trained here beat it there, on the lawns v3 is the best planner here
+(docs/benchmark.md, "The floor rule" and "Building floors handed to known-tour"). The v4 network
+`ccpp_v4_late.pt`, which played the floors before, stays opt-in ('...,ccpp_v4_late.pt@floor').
 A `model` of the form 'a.pt@19,b.pt' gives any set by size; a bare file name is looked up among
 the shipped models. A part 'c.pt@floor' adds a floor network, which plays where the set's last
 network would once the known map looks like a floor. A floor part that names a classical planner
@@ -45,7 +46,7 @@ from ccpp_planner.game.search import (action_towards, blocked_moves, path_to_nea
 from ccpp_planner.policies.base import Policy, shipped_file
 
 MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt'}
-MODEL_SET = {'ccpp': 'ccpp_dqn.pt@17,ccpp_v3_scale.pt,ccpp_v4_late.pt@floor',
+MODEL_SET = {'ccpp': 'ccpp_dqn.pt@17,ccpp_v3_scale.pt,known-tour@floor',
              'thesis': 'thesis_dqn.pt'}
 
 
