@@ -194,9 +194,13 @@ class DqnPolicy(Policy):
             twin.floor_planner = self.floor_planner.clone()
         return twin
 
+    def floor_player(self) -> Optional[Policy]:
+        """Return the floor planner if it (not a network) makes this game's moves now."""
+        return self.floor_planner if self.on_floor else None
+
     def playing_floor(self) -> bool:
         """Return whether the floor planner (not a network) makes this game's moves now."""
-        return self.on_floor and self.floor_planner is not None
+        return self.floor_player() is not None
 
     @property
     def plans_ahead(self) -> bool:
@@ -212,15 +216,17 @@ class DqnPolicy(Policy):
             self.floor_planner and chosen is self.models[-1] and self.floor_planner.plans_ahead)
 
     def heading_for(self, cell, worker=None):
-        if self.floor_planner is not None and self.on_floor:
-            self.floor_planner.heading_for(cell, worker)
+        player = self.floor_player()
+        if player is not None:
+            player.heading_for(cell, worker)
         elif hasattr(self.observation, 'heading_for'):
             self.observation.heading_for(0, cell, worker)
 
     def moved(self, action):
         self.route = []
-        if self.floor_planner is not None and self.on_floor:
-            self.floor_planner.moved(action)
+        player = self.floor_player()
+        if player is not None:
+            player.moved(action)
         if hasattr(self.observation, 'set_heading'):
             self.observation.set_heading(0, action)
 
@@ -263,10 +269,11 @@ class DqnPolicy(Policy):
 
     def act(self, known, robot, budget_left):
         self.watch_for_floor(known, robot, budget_left)
-        if self.floor_planner is not None and self.on_floor:
-            move = self.floor_planner.act(known, robot, budget_left)
+        player = self.floor_player()
+        if player is not None:
+            move = player.act(known, robot, budget_left)
             # known-tour's route is empty when nothing unvisited is in reach: the network decides
-            if getattr(self.floor_planner, 'route', None) != []:
+            if getattr(player, 'route', None) != []:
                 return self.decide(None, known, robot, floor_move=move)
         return self.decide(self._observe(known, robot, budget_left)[2], known, robot)
 
