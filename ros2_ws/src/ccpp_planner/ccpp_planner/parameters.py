@@ -90,8 +90,12 @@ class PlannerParameters:
                                     read_only=True)
     status_rate: float = parameter(2.0, 'CoverageStatus, map and path rate (Hz)', 0.1, 50.0,
                                    read_only=True)
-    odom_timeout: float = parameter(0.5, 'odometry older than this stops the robot (s)',
-                                    0.01, 60.0)
+    odom_timeout: float = parameter(0.5, 'odometry measured longer ago than this (by its stamp) '
+                                    'stops the robot (s)', 0.01, 60.0)
+    odom_hold_age: float = parameter(0.25, 'a pose measured longer ago than this (by its stamp) '
+                                     'is not steered on: the move holds still until a fresher '
+                                     'one arrives (s); above the odometry period plus its '
+                                     'latency', 0.005, 60.0)
     perception_timeout: float = parameter(1.0, 'a perception grid older than this stops the '
                                           'robot (s)', 0.01, 60.0)
     pose_history: float = parameter(5.0, 'odometry kept to place grids at their stamp (s)',

@@ -53,7 +53,8 @@ def yaw_of(orientation) -> float:
 
 
 def run_limits(p: PlannerParameters) -> RunLimits:
-    return RunLimits(odom_timeout=p.odom_timeout, perception_timeout=p.perception_timeout,
+    return RunLimits(odom_timeout=p.odom_timeout, odom_hold_age=p.odom_hold_age,
+                     perception_timeout=p.perception_timeout,
                      look_timeout=p.look_timeout, move_timeout=p.move_timeout,
                      stall_timeout=p.stall_timeout, blocked_clear_views=p.blocked_clear_views,
                      grid_crop_radius=p.grid_crop_radius)
@@ -258,7 +259,7 @@ class PlannerNode(ManagedNode):
             return self.reject(problem)
         planar = Pose2D(pose.position.x, pose.position.y, yaw_of(pose.orientation))
         self.poses.add(stamp, planar)
-        self.run.odometry(planar, self.now())
+        self.run.odometry(planar, self.now(), stamp)
 
     def tf_pose(self, stamp: float) -> Optional[Pose2D]:
         """Return base_frame's planar pose in map_frame at `stamp` from TF, or None."""

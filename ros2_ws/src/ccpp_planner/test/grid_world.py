@@ -2,7 +2,9 @@
 
 `GridWorld` integrates each cmd_vel Twist for one control period into /odom and publishes the
 robot-centred perception grid (base_link, 0.1 m cells) of a known cell world, as the perception
-node would. Plain rclpy publishers and subscriptions on the test's own context.
+node would. With `lag` > 0 both reach the node that long after they were measured: stamped then,
+and showing the robot where it was then, as from a slow link or a sensor pipeline that falls
+behind. Plain rclpy publishers and subscriptions on the test's own context.
 """
 
 import math
@@ -38,6 +40,8 @@ class GridWorld:
         self.publishing_grids = True
         self.sensor_cells = int(round(2 * sensor_range / 0.1))
         self.cells_entered = set()
+        self.lag = 0.0
+        self.measured = []  # (stamp in s, stamp message, x, y, yaw), newest last
 
     def robot_cell(self):
         return (self.rows - 1 - math.floor(self.y / self.cell_size),
@@ -51,26 +55,36 @@ class GridWorld:
         self.cells_entered.add(self.robot_cell())
 
     def publish(self) -> None:
-        """Publish odometry and a perception grid at the current pose."""
-        stamp = self.node.get_clock().now().to_msg()
+        """Publish odometry and a perception grid at the pose measured `lag` seconds ago."""
+        now = self.node.get_clock().now()
+        self.measured.append((now.nanoseconds * 1e-9, now.to_msg(), self.x, self.y, self.yaw))
+        due = [m for m in self.measured if m[0] <= self.measured[-1][0] - self.lag]
+        if not due:
+            return
+        self.measured = self.measured[len(due) - 1:]
+        _, stamp, x, y, yaw = due[-1]
         if self.publishing_odometry:
             odometry = Odometry()
             odometry.header.stamp, odometry.header.frame_id = stamp, 'odom'
             odometry.child_frame_id = 'base_link'
-            odometry.pose.pose.position.x, odometry.pose.pose.position.y = self.x, self.y
-            odometry.pose.pose.orientation.z = math.sin(self.yaw / 2)
-            odometry.pose.pose.orientation.w = math.cos(self.yaw / 2)
+            odometry.pose.pose.position.x, odometry.pose.pose.position.y = x, y
+            odometry.pose.pose.orientation.z = math.sin(yaw / 2)
+            odometry.pose.pose.orientation.w = math.cos(yaw / 2)
             self.odom_publisher.publish(odometry)
         if self.publishing_grids:
-            self.grid_publisher.publish(self.sensor_grid(stamp))
+            self.grid_publisher.publish(self.sensor_grid(stamp, x, y, yaw))
 
-    def sensor_grid(self, stamp) -> OccupancyGrid:
+    def sensor_grid(self, stamp, x=None, y=None, yaw=None) -> OccupancyGrid:
+        """Return the perception grid seen from (x, y, yaw), the current pose by default."""
+        x = self.x if x is None else x
+        y = self.y if y is None else y
+        yaw = self.yaw if yaw is None else yaw
         n, resolution = self.sensor_cells, 0.1
         half = n * resolution / 2
         local = (np.arange(n) + 0.5) * resolution - half
         lx, ly = np.meshgrid(local, local)
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        wx, wy = self.x + c * lx - s * ly, self.y + s * lx + c * ly
+        c, s = math.cos(yaw), math.sin(yaw)
+        wx, wy = x + c * lx - s * ly, y + s * lx + c * ly
         cols = np.floor(wx / self.cell_size).astype(int)
         rows = self.rows - 1 - np.floor(wy / self.cell_size).astype(int)
         rows_n, cols_n = self.obstacles.shape

@@ -8,7 +8,8 @@ from ccpp_planner.policies.base import Policy
 from ccpp_planner.runtime.coverage_map import CoverageMap, Pose2D
 from ccpp_planner.runtime.coverage_run import CoverageRun, RunLimits, RunState, STOP
 
-LIMITS = RunLimits(odom_timeout=0.5, perception_timeout=1.0, look_timeout=2.0, move_timeout=20.0)
+LIMITS = RunLimits(odom_timeout=0.5, odom_hold_age=0.5, perception_timeout=1.0,
+                   look_timeout=2.0, move_timeout=20.0)
 SEEN_FREE = np.zeros((30, 30), dtype=np.int8)  # a 3 m base_link grid, all seen free
 SEEN_ORIGIN = (-1.5, -1.5)
 
@@ -62,6 +63,32 @@ def test_odometry_older_than_its_timeout_stops_the_robot_and_fresh_odometry_resu
     assert run.control(0.6).velocity == STOP  # stopped stays stopped while stale
     run.odometry(pose, 0.7)
     assert run.control(0.7).velocity != STOP and run.state == RunState.COVERING
+
+
+def test_a_move_holds_still_on_a_pose_older_than_the_hold_age_and_drives_on_a_fresher_one():
+    run, pose = make_run()
+    run.limits.odom_hold_age = 0.1
+    run.start()
+    assert run.control(0.0).velocity.linear > 0.0
+    run.last_perception = 10.0
+    held = run.control(0.15)  # the latest pose is 0.15 s old: where the robot was, not is
+    assert held.velocity == STOP and not held.events
+    assert run.state == RunState.COVERING and run.target == (1, 2)  # the move is kept
+    run.odometry(pose, 0.2)
+    assert run.control(0.2).velocity.linear > 0.0
+
+
+def test_odometry_that_arrives_late_is_as_old_as_its_stamp():
+    run, pose = make_run()
+    run.start()
+    run.control(0.0)
+    run.last_perception = 10.0
+    run.odometry(pose, 1.0, stamp=0.4)  # arrived now, measured 0.6 s ago
+    assert run.control(1.0).velocity == STOP and run.state == RunState.STOPPED
+    assert run.reason == 'odometry stale (0.60 s old)'
+    run.odometry(pose, 1.1, stamp=1.3)  # stamped ahead of the clock: counts from its arrival
+    assert run.last_odometry == 1.1
+    assert run.control(1.1).velocity.linear > 0.0 and run.state == RunState.COVERING
 
 
 def test_perception_older_than_its_timeout_stops_the_robot():

@@ -37,6 +37,7 @@ def planner(ros, rows=6, cols=6, **overrides):
               'max_linear': 2.0, 'max_angular': 6.0, 'linear_gain': 8.0, 'angular_gain': 12.0,
               'heading_tolerance': 0.05,
               'position_tolerance': 0.04, 'odom_timeout': 0.5, 'perception_timeout': 0.5,
+              'odom_hold_age': 0.08,  # at 2 m/s and 50 Hz: at most 4 Twists (16 cm) on one pose
               'budget': 100}
     values.update(overrides)
     return ros.add(PlannerNode(context=ros.context, parameter_overrides=[
@@ -292,6 +293,20 @@ def test_stale_odometry_stops_the_robot_and_fresh_data_resumes(ros):
     assert all(c == (0.0, 0.0) for c in world.commands[moving_commands:])
     world.publishing_odometry = True
     assert run(ros, world, node, until=lambda: node.run.state == RunState.COVERING, limit=3.0)
+
+
+def test_odometry_that_lags_holds_the_robot_still_and_fresh_odometry_drives_it_on(ros):
+    world = GridWorld(ros, np.zeros((6, 6), dtype=bool), start=(0, 0))
+    world.lag = 0.2  # older than odom_hold_age (0.08 s), younger than odom_timeout (0.5 s)
+    node = planner(ros, autostart=True)
+    assert run(ros, world, node, until=lambda: node.run.target is not None, limit=10.0)
+    run(ros, world, node, seconds=2.0)
+    assert node.run.state == RunState.COVERING and node.run.target is not None  # held, kept
+    assert world.commands and set(world.commands) == {(0.0, 0.0)}
+    assert world.cells_entered == {(0, 0)}  # every Twist was a zero one, in the start cell
+    world.lag = 0.0
+    assert run(ros, world, node, until=lambda: node.run.counters.moves_made >= 2, limit=30.0)
+    assert world.robot_cell() != (0, 0)
 
 
 def test_stale_perception_stops_the_robot(ros):

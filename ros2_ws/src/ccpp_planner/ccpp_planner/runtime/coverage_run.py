@@ -10,8 +10,13 @@ the `Velocity` it returns; it never edits the run's state. Every rule lives here
 * never drive blind: the robot faces an unknown target and waits for perception to see it; a
   target still unknown after `look_timeout`, or a move not finished after `move_timeout`, is
   given up and its cell taken as blocked;
-* stale-data stop: odometry older than `odom_timeout` or perception older than
-  `perception_timeout` stops the robot (state STOPPED) until both are fresh again;
+* stale-data stop: odometry measured longer ago than `odom_timeout` (by its stamp, not by when
+  it arrived) or perception older than `perception_timeout` stops the robot (state STOPPED)
+  until both are fresh again;
+* no steering on an old pose: a move whose latest pose was measured longer ago than
+  `odom_hold_age` holds still (zero velocity, the move kept) until a fresher pose arrives. A
+  planner that falls behind its odometry queue, or an odometry source that lags, would
+  otherwise drive on where the robot was, past its target cell;
 * pause and resume, on request;
 * dynamic-obstacle stop: an obstacle seen in the target cell stops the move, and the next move is
   decided on the new map;
@@ -69,6 +74,8 @@ class RunLimits:
     """Time limits of a run's safety rules (seconds)."""
 
     odom_timeout: float = 0.5
+    odom_hold_age: float = 0.25
+    'A pose measured longer ago than this (s) is not steered on: the move holds still.'
     perception_timeout: float = 1.0
     look_timeout: float = 2.0
     move_timeout: float = 20.0
@@ -144,6 +151,7 @@ class CoverageRun:
         self.pose: Optional[Pose2D] = None
         self.target: Optional[Cell] = None
         self.last_odometry: Optional[float] = None
+        'When the latest pose was measured (its stamp, at most its arrival).'
         self.last_perception: Optional[float] = None
         self._policy_started = False
         self._look_started: Optional[float] = None
@@ -153,10 +161,15 @@ class CoverageRun:
         self._worker_pid_told: Optional[int] = getattr(plan_worker, 'pid', None)
 
     # Inputs --------------------------------------------------------------------------------
-    def odometry(self, pose: Pose2D, now: float) -> None:
-        """Take the robot's pose in the map frame, received at `now`."""
+    def odometry(self, pose: Pose2D, now: float, stamp: Optional[float] = None) -> None:
+        """Take the robot's pose in the map frame, measured at `stamp`, received at `now`.
+
+        Its age is counted from its stamp (without one, from `now`): odometry that arrives late
+        is as old as it is, not as fresh as its arrival. A stamp ahead of `now` (clock skew,
+        bounded by the node's input checks) counts from `now`.
+        """
         self.pose = pose
-        self.last_odometry = now
+        self.last_odometry = now if stamp is None else min(stamp, now)
         cell = self.map.cell_of(pose.x, pose.y)
         if self.robot is None and cell is not None:
             self._place_robot(cell)
@@ -309,7 +322,9 @@ class CoverageRun:
             events.append(Event('warning', f'move to {self.target} timed out: taken as blocked'))
             self._give_up_target()
             return Decision(STOP, events, False)
-        assert self.pose is not None  # fresh odometry was checked above
+        assert self.pose is not None and self.last_odometry is not None  # checked above
+        if now - self.last_odometry > self.limits.odom_hold_age:
+            return Decision(STOP, events, False)  # hold the move until a fresher pose
         linear, angular, arrived = self.controller.command(self.pose)
         if not arrived and not self.controller.rotating and self.map.unseen(self.target):
             # Never drive blind: face the unknown target cell and wait for perception to see it
