@@ -468,7 +468,8 @@ class PlannerNode(ManagedNode):
             ('coverage_ratio', f'{status.coverage_ratio:.3f}'), ('complete', status.complete),
             ('frontier_cells', status.frontier_cells), ('moves_made', status.moves_made),
             ('budget_left', status.budget_left), ('policy', self.params.policy),
-            ('model', str(self.model_path)))]
+            ('model', str(self.model_path)),
+            ('control ticks held on old odometry', self.run.odometry_holds))]
         inputs = DiagnosticStatus(
             level=DiagnosticStatus.WARN if self.rejections.total else DiagnosticStatus.OK,
             name='ccpp_planner: inputs', hardware_id='ccpp',

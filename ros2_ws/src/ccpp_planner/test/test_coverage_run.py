@@ -74,6 +74,7 @@ def test_a_move_holds_still_on_a_pose_older_than_the_hold_age_and_drives_on_a_fr
     held = run.control(0.15)  # the latest pose is 0.15 s old: where the robot was, not is
     assert held.velocity == STOP and not held.events
     assert run.state == RunState.COVERING and run.target == (1, 2)  # the move is kept
+    assert run.odometry_holds == 1
     run.odometry(pose, 0.2)
     assert run.control(0.2).velocity.linear > 0.0
 

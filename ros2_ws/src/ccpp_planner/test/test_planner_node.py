@@ -304,6 +304,7 @@ def test_odometry_that_lags_holds_the_robot_still_and_fresh_odometry_drives_it_o
     assert node.run.state == RunState.COVERING and node.run.target is not None  # held, kept
     assert world.commands and set(world.commands) == {(0.0, 0.0)}
     assert world.cells_entered == {(0, 0)}  # every Twist was a zero one, in the start cell
+    assert node.run.odometry_holds > 50  # 2 s at 50 Hz, counted for /diagnostics
     world.lag = 0.0
     assert run(ros, world, node, until=lambda: node.run.counters.moves_made >= 2, limit=30.0)
     assert world.robot_cell() != (0, 0)

@@ -152,6 +152,8 @@ class CoverageRun:
         self.target: Optional[Cell] = None
         self.last_odometry: Optional[float] = None
         'When the latest pose was measured (its stamp, at most its arrival).'
+        self.odometry_holds = 0
+        'Control ticks a move held still on a pose older than odom_hold_age (diagnostics).'
         self.last_perception: Optional[float] = None
         self._policy_started = False
         self._look_started: Optional[float] = None
@@ -324,6 +326,7 @@ class CoverageRun:
             return Decision(STOP, events, False)
         assert self.pose is not None and self.last_odometry is not None  # checked above
         if now - self.last_odometry > self.limits.odom_hold_age:
+            self.odometry_holds += 1
             return Decision(STOP, events, False)  # hold the move until a fresher pose
         linear, angular, arrived = self.controller.command(self.pose)
         if not arrived and not self.controller.rotating and self.map.unseen(self.target):
