@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from ccpp_planner.dqn.floor import CLUTTER_CELLS, floor_signs, looks_like_a_floor
+from ccpp_planner.dqn.floor import (CLUTTER_CELLS, EARLY_CLUTTER_CELLS, EARLY_CLUTTER_SHARE,
+                                    floor_signs, looks_like_a_floor)
 from ccpp_planner.game.grid import FREE, OBSTACLE, UNKNOWN
 from ccpp_planner.game.maps import parse_map_spec
 from ccpp_planner.policies.play import play_episode
@@ -56,8 +57,20 @@ def test_a_large_known_area_mostly_at_obstacles_is_a_cluttered_floor():
     doors, traversable, at_edge = floor_signs(known)
     assert doors == 0 and traversable >= CLUTTER_CELLS and at_edge > 0.5 * traversable
     assert looks_like_a_floor(known)
-    small = known[:12, :12].copy()  # the same clutter, fewer known cells than the rule needs
-    assert floor_signs(small)[1] < CLUTTER_CELLS and not looks_like_a_floor(small)
+    small = known[:8, :8].copy()  # the same clutter, fewer known cells than either sign needs
+    assert floor_signs(small)[1] < EARLY_CLUTTER_CELLS and not looks_like_a_floor(small)
+
+
+@pytest.mark.parametrize('pillar_cols, floor', [(3, True), (4, False)])
+def test_early_in_a_game_a_small_known_area_at_least_half_beside_obstacles_is_a_floor(
+        pillar_cols, floor):
+    known = np.full((40, 40), UNKNOWN, dtype=np.uint8)
+    known[:12, :12] = FREE  # what the robot has seen so far
+    known[1:12:2, 1:12:pillar_cols] = OBSTACLE  # 60 % or 43 % of the free cells beside one
+    doors, traversable, at_edge = floor_signs(known)
+    assert doors == 0 and EARLY_CLUTTER_CELLS <= traversable < CLUTTER_CELLS
+    assert (at_edge >= EARLY_CLUTTER_SHARE * traversable) == floor
+    assert looks_like_a_floor(known) == floor
 
 
 @pytest.mark.parametrize('spec, floors', [

@@ -9,15 +9,24 @@ building floor, where v3 needs 7-12 % more moves than a tour of the known map
   least two wall cells on each side. A cell of a thin wall is a known obstacle with known
   traversable cells on both sides across the wall.
 * **a cluttered floor**: at least `CLUTTER_CELLS` known traversable cells, of which at least
-  `CLUTTER_SHARE` have a known obstacle as a 4-neighbour. The area's border does not count: it is
-  where the user drew the area, not something the robot saw, and on small lawns it alone would
-  make most cells edge cells.
+  `CLUTTER_SHARE` have a known obstacle as a 4-neighbour; or, early in a game, at least
+  `EARLY_CLUTTER_CELLS` of which at least `EARLY_CLUTTER_SHARE` do. The area's border does not
+  count: it is where the user drew the area, not something the robot saw, and on small lawns it
+  alone would make most cells edge cells.
 
 The thresholds were chosen on the tuning seeds' known maps, sampled every 10 moves of the v3
 network's games (80 lawns: gardens 24, 32 and 64, fields 32 and 48; 45 floors: rooms 32 and 40,
 indoor floors 40 and 48), as the middle of the thresholds under which no lawn map met either
 sign at any time (share 0.35-0.5 at 200 cells). Every floor met one, on average after 17 % of its
 game on the indoor floors and 9 % on the rooms.
+
+The early sign came later (2026-12-24): on the indoor floors the moves v3 makes before the
+hand-over cost what the set loses to known-tour there (docs/benchmark.md, "An earlier floor
+sign"). It was chosen on the known map after every move of v3's games on 110 tuning lawns
+(gardens 24, 32 and 64, fields 32 and 48, seeds 21 to 23): at 60 known cells no lawn ever had
+45 % or more of them beside an obstacle (40 % was met twice, 50 % at 50 cells never, 50 % at
+40 cells once), so 60 cells and 50 %, one step above the last clean share. It only matters below
+200 cells: above, the first clutter sign is the weaker one.
 
 Hand-written with numba, not scipy's morphology: it runs at every decision until it holds, and
 one pass over a 64 x 64 map takes about 25 microseconds.
@@ -38,6 +47,10 @@ CLUTTER_CELLS = 200
 'Known traversable cells before the clutter sign counts.'
 CLUTTER_SHARE = 0.45
 'Share of the known traversable cells beside a known obstacle that makes a floor.'
+EARLY_CLUTTER_CELLS = 60
+'Known traversable cells before the early clutter sign counts.'
+EARLY_CLUTTER_SHARE = 0.5
+'Share of them beside a known obstacle that makes a floor early in a game.'
 
 
 @numba.njit(cache=True)
@@ -106,7 +119,9 @@ def floor_signs(known: np.ndarray) -> Tuple[int, int, int]:
 def looks_like_a_floor(known: np.ndarray) -> bool:
     """Return whether the known map shows a door or a cluttered floor (the module's rule)."""
     doors, traversable, at_edge = floor_signs(known)
-    return doors > 0 or (traversable >= CLUTTER_CELLS and at_edge >= CLUTTER_SHARE * traversable)
+    return doors > 0 or any(traversable >= cells and at_edge >= share * traversable
+                            for cells, share in ((CLUTTER_CELLS, CLUTTER_SHARE),
+                                                 (EARLY_CLUTTER_CELLS, EARLY_CLUTTER_SHARE)))
 
 
 def warm_up() -> None:
