@@ -72,9 +72,12 @@ def test_a_move_holds_still_on_a_pose_older_than_the_hold_age_and_drives_on_a_fr
     assert run.control(0.0).velocity.linear > 0.0
     run.last_perception = 10.0
     held = run.control(0.15)  # the latest pose is 0.15 s old: where the robot was, not is
-    assert held.velocity == STOP and not held.events
+    assert held.velocity == STOP and run.odometry_holds == 1
+    assert [e.text for e in held.events] == [
+        'holding the move: the latest pose is 0.15 s old (odom_hold_age 0.1 s)']
     assert run.state == RunState.COVERING and run.target == (1, 2)  # the move is kept
-    assert run.odometry_holds == 1
+    assert not run.control(0.16).events  # told once a hold, counted every tick
+    assert run.odometry_holds == 2
     run.odometry(pose, 0.2)
     assert run.control(0.2).velocity.linear > 0.0
 

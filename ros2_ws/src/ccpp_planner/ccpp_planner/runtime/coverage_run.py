@@ -154,6 +154,7 @@ class CoverageRun:
         'When the latest pose was measured (its stamp, at most its arrival).'
         self.odometry_holds = 0
         'Control ticks a move held still on a pose older than odom_hold_age (diagnostics).'
+        self._holding = False
         self.last_perception: Optional[float] = None
         self._policy_started = False
         self._look_started: Optional[float] = None
@@ -326,8 +327,14 @@ class CoverageRun:
             return Decision(STOP, events, False)
         assert self.pose is not None and self.last_odometry is not None  # checked above
         if now - self.last_odometry > self.limits.odom_hold_age:
+            if not self._holding:  # told once a hold, so that a clock skew is found
+                events.append(Event('warning', f'holding the move: the latest pose is '
+                                               f'{now - self.last_odometry:.2f} s old '
+                                               f'(odom_hold_age {self.limits.odom_hold_age} s)'))
+            self._holding = True
             self.odometry_holds += 1
             return Decision(STOP, events, False)  # hold the move until a fresher pose
+        self._holding = False
         linear, angular, arrived = self.controller.command(self.pose)
         if not arrived and not self.controller.rotating and self.map.unseen(self.target):
             # Never drive blind: face the unknown target cell and wait for perception to see it
