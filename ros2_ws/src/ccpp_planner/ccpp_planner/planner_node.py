@@ -397,7 +397,9 @@ class PlannerNode(ManagedNode):
         decision = self.run.control(self.now())
         for event in decision.events:
             log = self.get_logger()
-            if event.level == 'warning':
+            if event.level == 'error':
+                log.error(event.text, throttle_duration_sec=2.0)
+            elif event.level == 'warning':
                 log.warning(event.text, throttle_duration_sec=2.0)
             else:
                 log.info(event.text)
@@ -460,16 +462,21 @@ class PlannerNode(ManagedNode):
 
     def diagnostics(self, stamp, status: CoverageStatus) -> DiagnosticArray:
         state = RunState(status.state)
-        level = DiagnosticStatus.WARN if state == RunState.STOPPED else DiagnosticStatus.OK
+        failures = self.run.policy_failures
+        level = DiagnosticStatus.WARN if state == RunState.STOPPED or failures else (
+            DiagnosticStatus.OK)
+        message = f'{state.name.lower()} {status.reason}'.strip() + (
+            f'; the planner failed in {failures} decisions (the fallback moved)' if failures
+            else '')
         entry = DiagnosticStatus(level=level, name='ccpp_planner: coverage',
-                                 hardware_id='ccpp',
-                                 message=f'{state.name.lower()} {status.reason}'.strip())
+                                 hardware_id='ccpp', message=message)
         entry.values = [KeyValue(key=k, value=str(v)) for k, v in (
             ('coverage_ratio', f'{status.coverage_ratio:.3f}'), ('complete', status.complete),
             ('frontier_cells', status.frontier_cells), ('moves_made', status.moves_made),
             ('budget_left', status.budget_left), ('policy', self.params.policy),
             ('model', str(self.model_path)),
-            ('control ticks held on old odometry', self.run.odometry_holds))]
+            ('control ticks held on old odometry', self.run.odometry_holds),
+            ('decisions the planner failed', failures))]
         inputs = DiagnosticStatus(
             level=DiagnosticStatus.WARN if self.rejections.total else DiagnosticStatus.OK,
             name='ccpp_planner: inputs', hardware_id='ccpp',

@@ -361,3 +361,65 @@ def test_each_death_of_the_plan_worker_is_one_warning_and_each_return_one_info_e
     worker.pid, worker.deaths = None, 2  # and the restarts are spent
     (level, text), = worker_events(0.25)
     assert level == 'warning' and 'not restarted again' in text
+
+
+class Failing(Always):
+    """Always's move, except that the decisions numbered in `failing` raise (a planner bug)."""
+
+    def __init__(self, action: int, failing=(), answer=None) -> None:
+        super().__init__(action)
+        self.failing, self.answer = set(failing), answer
+        self.decisions = self.resets = 0
+
+    def reset(self, known, robot, budget_left):
+        self.resets += 1
+
+    def act(self, known, robot, budget_left):
+        self.decisions += 1
+        if self.decisions in self.failing:
+            raise RuntimeError('solver gave no tour')
+        return self.action if self.answer is None else self.answer
+
+
+def drive_to_target(run, now):
+    """Put the robot in its target cell at `now`; return the control decision there."""
+    x, y = run.map.centre_of(run.target)
+    feed(run, Pose2D(x, y, 0.0), now)
+    return run.control(now)
+
+
+def test_a_planner_that_raises_is_replaced_for_that_move_reset_and_asked_again_next_move():
+    # Known-tour's solver or a model can fail on a real map; the run must not die or stop.
+    run = CoverageRun(CoverageMap(3, 3, 1.0, 0.0, 0.0), Failing(RIGHT, failing={2}), 10, LIMITS)
+    run.map.states[:] = FREE
+    feed(run, Pose2D(1.5, 1.5, 0.0), 0.0, grid=False)
+    run.start()
+    first = run.control(0.0)
+    assert run.target == (1, 2) and first.events == []  # the planner's own move
+    assert drive_to_target(run, 0.1).velocity == STOP and run.robot == (1, 2)
+    second = run.control(0.2)  # the planner raises: the fallback moves, nothing stops
+    errors = [e for e in second.events if e.level == 'error']
+    assert len(errors) == 1 and 'RuntimeError: solver gave no tour' in errors[0].text
+    assert 'Traceback' in errors[0].text  # the first failure brings its traceback
+    assert run.state == RunState.COVERING and run.policy_failures == 1
+    assert run.target is not None and run.map.states[run.target] == FREE
+    assert second.velocity is not None
+    assert run.counters.moves_made == 2
+    drive_to_target(run, 0.3)
+    run.control(0.4)  # the next decision resets the planner and takes its move again
+    assert run.policy.resets == 2 and run.policy.decisions == 3
+    assert run.policy_failures == 1
+
+
+def test_a_move_that_is_none_of_the_four_counts_as_a_planner_failure():
+    run = CoverageRun(CoverageMap(3, 3, 1.0, 0.0, 0.0), Failing(RIGHT, answer=7), 10, LIMITS)
+    run.map.states[:] = FREE
+    run.map.states[1, 1] = VISITED
+    feed(run, Pose2D(1.5, 1.5, 0.0), 0.0, grid=False)
+    run.start()
+    decision = run.control(0.0)
+    assert run.policy_failures == 1 and 'move 7 is not one of the 4 moves' in (
+        decision.events[0].text)
+    assert run.target is not None and abs(run.target[0] - 1) + abs(run.target[1] - 1) == 1
+    second = [e for e in run.control(0.0).events if e.level == 'error']
+    assert second == []  # a move in progress: no new decision, no new failure

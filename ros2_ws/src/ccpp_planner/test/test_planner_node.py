@@ -95,6 +95,41 @@ def test_every_kind_of_planner_covers_a_small_grid_world_without_entering_an_obs
 
 
 @pytest.mark.slow
+def test_a_planner_that_raises_in_some_decisions_still_covers_and_says_so_in_diagnostics(ros):
+    # A planner bug or a solver error on a real map: the node neither dies nor stops. The
+    # failed decisions take the safety layer's move, and /diagnostics counts them at WARN.
+    obstacles = np.zeros((6, 6), dtype=bool)
+    obstacles[2, 2:4] = True
+    world = GridWorld(ros, obstacles, start=(0, 0))
+    node = planner(ros, autostart=True, policy='warnsdorff-bt')
+    diagnostics = []
+    ros.node('diagnostics_listener').create_subscription(
+        DiagnosticArray, '/diagnostics', diagnostics.append, 10)
+    policy_act, decisions = node.run.policy.act, []
+
+    def every_third_fails(known, robot, budget_left):  # the real planner, made to fail
+        decisions.append(robot)
+        if len(decisions) % 3 == 0:
+            raise ValueError('no tour through the known cells')
+        return policy_act(known, robot, budget_left)
+    node.run.policy.act = every_third_fails  # type: ignore[method-assign]
+    assert run(ros, world, node, until=lambda: node.run.state == RunState.DONE,
+               check=no_target_is_a_known_obstacle(node), limit=90.0), node.run.reason
+    assert node.run.reason == 'complete'
+    assert node.run.policy_failures == len(decisions) // 3 >= 5
+    assert not any(obstacles[cell] for cell in world.cells_entered)
+
+    def coverage_status():
+        return [status for array in diagnostics for status in array.status
+                if status.name == 'ccpp_planner: coverage']
+    assert ros.spin_until(lambda: any(
+        status.level == DiagnosticStatus.WARN and 'the planner failed in' in status.message
+        for status in coverage_status()), 5.0)
+    values = {value.key: value.value for value in coverage_status()[-1].values}
+    assert values['decisions the planner failed'] == str(node.run.policy_failures)
+
+
+@pytest.mark.slow
 def test_a_planner_that_plans_ahead_has_its_plans_made_in_a_worker_process_and_covers(ros):
     # The v4 network's tour is planned while the robot drives, in a process of its own, so the
     # control loop never waits on it.

@@ -7,6 +7,10 @@ the `Velocity` it returns; it never edits the run's state. Every rule lives here
 
 * which move, or none: the policy's move, unless it leads into a known obstacle or off the map,
   when the shortest known path to the nearest unvisited cell (or any free neighbour) is taken;
+* a planner that fails does not end the run: when the policy raises (a bug, a solver error, a
+  model that gives no move), that move is the same fallback, the failure is an error event (with
+  its traceback the first time) and counted (`policy_failures`), and the policy is reset on the
+  known map before the next decision;
 * never drive blind: the robot faces an unknown target and waits for perception to see it; a
   target still unknown after `look_timeout`, or a move not finished after `move_timeout`, is
   given up and its cell taken as blocked;
@@ -46,6 +50,7 @@ from enum import IntEnum
 import math
 import os
 from pathlib import Path
+import traceback
 from typing import List, NamedTuple, Optional, Tuple
 
 import numpy as np
@@ -115,7 +120,7 @@ STOP = Velocity(0.0, 0.0)
 
 
 class Event(NamedTuple):
-    """Something the node should log: `level` is 'info' or 'warning'."""
+    """Something the node should log: `level` is 'info', 'warning' or 'error'."""
 
     level: str
     text: str
@@ -154,6 +159,8 @@ class CoverageRun:
         'When the latest pose was measured (its stamp, at most its arrival).'
         self.odometry_holds = 0
         'Control ticks a move held still on a pose older than odom_hold_age (diagnostics).'
+        self.policy_failures = 0
+        'Decisions in which the policy raised and the fallback chose the move (diagnostics).'
         self._holding = False
         self.last_perception: Optional[float] = None
         self._policy_started = False
@@ -315,7 +322,7 @@ class CoverageRun:
             self.target = None
             return Decision(STOP, events, False)
         if self.target is None:
-            self.target = self._next_move()
+            self.target = self._next_move(events)
             if self.target is None:
                 return Decision(STOP, events, True)
             self.controller.start(self.map.centre_of(self.target))
@@ -379,7 +386,7 @@ class CoverageRun:
             self.counters.revisits += 1
         self._place_robot(cell)
 
-    def _next_move(self) -> Optional[Cell]:
+    def _next_move(self, events: List[Event]) -> Optional[Cell]:
         """Return the next target cell, or None when the run is over (state says why)."""
         if self.robot is None:
             return None
@@ -390,12 +397,8 @@ class CoverageRun:
             self.state, self.reason = RunState.DONE, 'budget spent'
             return None
         states = self.map.states
-        if not self._policy_started:
-            self.policy.reset(states, self.robot, self.counters.budget_left)
-            self._policy_started = True
-        action = self.policy.act(states, self.robot, self.counters.budget_left)
-        target = neighbour(self.robot, action)
-        if self.is_blocked(target):
+        target = self._policy_move(states, events)
+        if target is None or self.is_blocked(target):
             # The safety layer: never a move into a known obstacle or out of the area.
             path = path_to_nearest_unvisited(states, self.robot)
             if path:
@@ -408,8 +411,39 @@ class CoverageRun:
                     return None
                 target = free[0]
         self.counters.moves_made += 1
-        self.policy.heading_for(target, self.plan_worker)
+        if self._policy_started:  # a policy that failed is reset before it plans again
+            try:
+                self.policy.heading_for(target, self.plan_worker)
+            except Exception as error:  # the move stands; the policy plans in its decision
+                self._policy_failed(error, events, 'the move stands')
         return target
+
+    def _policy_move(self, states: np.ndarray, events: List[Event]) -> Optional[Cell]:
+        """Return the cell of the policy's move; None if the policy failed (told in `events`)."""
+        assert self.robot is not None
+        try:
+            if not self._policy_started:
+                self.policy.reset(states, self.robot, self.counters.budget_left)
+                self._policy_started = True
+            action = int(self.policy.act(states, self.robot, self.counters.budget_left))
+            if not 0 <= action < len(ACTION_STEPS):
+                raise ValueError(f'move {action} is not one of the {len(ACTION_STEPS)} moves')
+            return neighbour(self.robot, action)
+        except Exception as error:  # any planner failure: the run goes on, safely
+            self._policy_failed(error, events, 'the move is the shortest path to the nearest '
+                                'unvisited cell')
+            return None
+
+    def _policy_failed(self, error: Exception, events: List[Event], outcome: str) -> None:
+        """Count a failure of the policy, tell it in `events`, reset the policy next time."""
+        self.policy_failures += 1
+        self._policy_started = False  # reset on the known map before the next decision
+        text = (f'the planner failed ({type(error).__name__}: {error}); {outcome}, and the '
+                f'planner is reset before the next decision ({self.policy_failures} failures '
+                'so far)')
+        if self.policy_failures == 1:
+            text += '\n' + traceback.format_exc().rstrip()
+        events.append(Event('error', text))
 
     # Status --------------------------------------------------------------------------------
     def status(self) -> dict:
