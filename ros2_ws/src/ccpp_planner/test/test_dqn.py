@@ -101,6 +101,44 @@ def test_the_shipped_set_plays_the_window_network_on_small_areas_and_the_multi_s
         model_set('ccpp_dqn.pt@19')
 
 
+def test_warnsdorffs_moves_are_the_unvisited_neighbours_with_the_fewest_onward_cells():
+    from ccpp_planner.policies.dqn import not_fewest_onward
+    known = np.full((5, 5), 3, dtype=np.uint8)    # all visited
+    robot = (2, 2)
+    known[1, 2] = known[0, 2] = 1                 # up: one onward cell, (0, 2)
+    known[3, 2] = known[4, 2] = known[3, 1] = 1   # down: onward cells (4, 2) and (3, 1): 2
+    assert not_fewest_onward(known, robot).tolist() == [False, True, True, True]
+    known[2, 1] = 1                               # left: onward (3, 1): 1, tied with up
+    assert not_fewest_onward(known, robot).tolist() == [False, True, False, True]
+    known[:] = 3                                  # no unvisited neighbour: no rule
+    assert not not_fewest_onward(known, robot).any()
+
+
+def test_a_set_part_marked_warnsdorff_chooses_among_warnsdorffs_moves_only_behind_safety():
+    from ccpp_planner.policies.dqn import DqnPolicy, fewest_first_networks, model_set
+    spec = 'ccpp_dqn.pt@17,ccpp_v3_scale.pt+warnsdorff'
+    assert [path.name for path in fewest_first_networks(spec)] == ['ccpp_v3_scale.pt']
+    assert [path.name for _, path in model_set(spec)] == ['ccpp_dqn.pt', 'ccpp_v3_scale.pt']
+    known = np.full((24, 24), 3, dtype=np.uint8)
+    robot = (12, 12)
+    known[11, 12] = known[10, 12] = 1             # up: one onward cell
+    known[13, 12] = known[14, 12] = known[13, 11] = 1  # down: two
+    q = np.array([0.0, 1.0, -1.0, -1.0])          # the network would go down
+    marked, plain = DqnPolicy(spec, safety=True), DqnPolicy(spec.split('+')[0], safety=True)
+    for policy in (marked, plain):
+        policy.reset(known, robot, 100)
+    assert marked.decide(q, known, robot) == 0    # up: the rule's move
+    assert plain.decide(q, known, robot) == 1     # down: the network's
+    small = np.full((10, 10), 3, dtype=np.uint8)  # v2 plays below 18 cells: not marked
+    small[4, 5] = small[3, 5] = 1
+    small[6, 5] = small[7, 5] = small[6, 4] = 1
+    marked.reset(small, (5, 5), 100)
+    assert marked.decide(q, small, (5, 5)) == 1
+    alone = DqnPolicy(spec, safety=False)         # the network alone: its own argmax
+    alone.reset(known, robot, 100)
+    assert alone.decide(q, known, robot) == 1
+
+
 @pytest.mark.parametrize('name', ['ccpp_dqn.pt', 'ccpp_v3_scale.pt'])
 def test_a_shipped_models_weights_read_back_give_its_q_values_to_train_on(name, tmp_path):
     import torch

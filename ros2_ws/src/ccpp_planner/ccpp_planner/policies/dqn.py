@@ -40,12 +40,15 @@ import torch
 from ccpp_planner.dqn import floor as floor_rule
 from ccpp_planner.dqn.observation import make_observation, plans_a_tour
 from ccpp_planner.dqn.policy_file import decision_forward, load_policy
-from ccpp_planner.game.grid import Cell, VISITED
-from ccpp_planner.game.search import (action_towards, blocked_moves, path_to_nearest_unvisited,
-                                      route_still_valid)
+from ccpp_planner.game.grid import ACTION_STEPS, Cell, neighbour, VISITED
+from ccpp_planner.game.search import (action_towards, blocked_moves, onward_degree,
+                                      path_to_nearest_unvisited, route_still_valid)
 from ccpp_planner.policies.base import Policy, shipped_file
+from ccpp_planner.policies.classical import is_unvisited_free
 
 MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt'}
+FEWEST_FIRST = '+warnsdorff'
+'The mark of a set part whose network chooses among the moves of Warnsdorff\'s rule.'
 MODEL_SET = {'ccpp': 'ccpp_dqn.pt@17,ccpp_v3_scale.pt,known-tour@floor',
              'thesis': 'thesis_dqn.pt'}
 
@@ -61,7 +64,7 @@ def model_set(spec: str) -> List[Tuple[Optional[int], Path]]:
     A bare file name that is not a file here is looked up among the shipped models.
     """
     choices = [(None if side is None else int(side), path)
-               for side, path in _set_parts(spec) if side != 'floor']
+               for side, path, _ in _set_parts(spec) if side != 'floor']
     if not choices or choices[-1][0] is not None:
         raise ValueError(f'model set {spec!r}: the last model must take any size (no @SIDE)')
     return choices
@@ -69,24 +72,36 @@ def model_set(spec: str) -> List[Tuple[Optional[int], Path]]:
 
 def floor_model(spec: str) -> Optional[Path]:
     """Return the floor network of a model set ('...,c.pt@floor'), or None if it has none."""
-    floors = [path for side, path in _set_parts(spec) if side == 'floor']
+    floors = [path for side, path, _ in _set_parts(spec) if side == 'floor']
     if len(floors) > 1:
         raise ValueError(f'model set {spec!r}: more than one @floor network')
     return floors[0] if floors else None
 
 
-def _set_parts(spec: str) -> List[Tuple[Optional[str], Path]]:
-    """Return (what follows '@' or None, file) of each part of a model set, in order."""
+def fewest_first_networks(spec: str) -> List[Path]:
+    """Return the files of a model set's parts marked '+warnsdorff' ('b.pt+warnsdorff@SIDE').
+
+    Behind the safety layer such a network chooses, where an unvisited neighbour is left, only
+    among the unvisited neighbours with the fewest onward cells (the moves of Warnsdorff's
+    rule), so that it settles that rule's ties; elsewhere it chooses as it would.
+    """
+    return [path for _, path, fewest in _set_parts(spec) if fewest]
+
+
+def _set_parts(spec: str) -> List[Tuple[Optional[str], Path, bool]]:
+    """Return (what follows '@' or None, file, marked +warnsdorff) of each part, in order."""
     shipped = default_model().parent
-    parts: List[Tuple[Optional[str], Path]] = []
+    parts: List[Tuple[Optional[str], Path, bool]] = []
     for part in (p.strip() for p in str(spec).split(',')):
         if not part:
             continue
         name, at, side = part.rpartition('@') if '@' in part else (part, '', '')
+        fewest = name.endswith(FEWEST_FIRST)
+        name = name[:-len(FEWEST_FIRST)] if fewest else name
         path = Path(name)
         if not path.is_file() and path.parent == Path('.') and (shipped / name).is_file():
             path = shipped / name
-        parts.append((side if at else None, path))
+        parts.append((side if at else None, path, fewest))
     return parts
 
 
@@ -114,12 +129,17 @@ class DqnPolicy(Policy):
                  patience: int = 4, seed: int = 0) -> None:
         spec = str(model) if model else MODEL_SET[preset]
         self.models = [(side, path, *load_policy(path)) for side, path in model_set(spec)]
+        marked = set(fewest_first_networks(spec))
         floor_path = floor_model(spec)
         self.floor_planner = floor_planner(floor_path)
         'The registered planner that plays building floors (a floor part without .pt), or None.'
         self.floor = None if floor_path is None or self.floor_planner else (
             floor_path, *load_policy(floor_path))
         'The floor network (path, network, spec, sidecar), or None.'
+        self.fewest_first = {id(network) for _, path, network, *_ in self.models
+                             if path in marked} | (
+            {id(self.floor[1])} if self.floor and self.floor[0] in marked else set())
+        'The networks (by id) that choose among the moves of Warnsdorff\'s rule (+warnsdorff).'
         self.on_floor = False
         # What each network decides with: numpy for the ccpp perceptrons (decision_forward).
         self.forwards = {id(network): decision_forward(path)
@@ -311,7 +331,26 @@ class DqnPolicy(Policy):
                 self.moves_without_new_cell = 0
                 return action_towards(robot, path[0])
         q = np.where(blocked_moves(known, robot), -np.inf, q)
+        if id(self.network) in self.fewest_first:
+            q = np.where(not_fewest_onward(known, robot), -np.inf, q)
         return int(np.argmax(q))
+
+
+def not_fewest_onward(known: np.ndarray, robot: Cell) -> np.ndarray:
+    """Return, per move, whether Warnsdorff's rule would not make it (all False: no rule).
+
+    Where an unvisited free neighbour is left, the rule steps onto one of those with the fewest
+    onward cells (`onward_degree`); every other move is not the rule's. Where none is left, the
+    rule has no move and nothing is excluded.
+    """
+    cells = [neighbour(robot, action) for action in range(len(ACTION_STEPS))]
+    degrees = [onward_degree(known, cell, robot) if is_unvisited_free(known, cell) else None
+               for cell in cells]
+    known_degrees = [degree for degree in degrees if degree is not None]
+    if not known_degrees:
+        return np.zeros(len(cells), dtype=bool)
+    fewest = min(known_degrees)
+    return np.array([degree != fewest for degree in degrees])
 
 
 def dqn(seed: int = 0, model: Optional[Path] = None) -> Policy:
