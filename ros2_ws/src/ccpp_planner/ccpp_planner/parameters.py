@@ -33,9 +33,11 @@ class PlannerParameters:
                                 "area size 'small.pt@19,large.pt' (the longer side in cells), "
                                 "with optionally a floor player 'floor.pt@floor' (a network) or "
                                 "'known-tour@floor' (a classical planner) that takes a game over "
-                                'once the known map looks like a building floor; empty: the '
-                                'shipped set, ccpp_dqn.pt up to 17 cells a side, ccpp_v3_scale.pt '
-                                'above and known-tour on building floors',
+                                'once the known map looks like a building floor; a part '
+                                "'b.pt+warnsdorff' chooses among the moves of Warnsdorff's rule "
+                                'behind the safety layer; empty: the shipped set, ccpp_dqn.pt up '
+                                'to 17 cells a side, ccpp_v3_scale.pt+warnsdorff above and '
+                                'known-tour on building floors',
                                 read_only=True)
     plan_ahead: bool = parameter(True, 'a planner that plans ahead (known-tour, also on the '
                                  "shipped set's building floors; a ccpp v4 network, whose tour "

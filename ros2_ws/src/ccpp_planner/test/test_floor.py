@@ -10,7 +10,7 @@ from ccpp_planner.game.maps import parse_map_spec
 from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import make_policy
 
-TOUR_SET = 'ccpp_dqn.pt@17,ccpp_v3_scale.pt,known-tour@floor'
+TOUR_SET = 'ccpp_dqn.pt@17,ccpp_v3_scale.pt+warnsdorff,known-tour@floor'
 'The shipped set (ccpp_planner.policies.dqn.MODEL_SET): known-tour plays the building floors.'
 FLOOR_SET = 'ccpp_dqn.pt@17,ccpp_v3_scale.pt,ccpp_v4_late.pt@floor'
 'The opt-in set whose floors the v4 network plays.'
@@ -101,7 +101,8 @@ def test_the_sets_hand_a_room_to_their_floor_player_and_keep_a_garden_on_v3(mode
         assert not policy.playing_floor() and isinstance(policy.observation, TourObservation)
     on_lawn = play_episode(policy, garden)  # the next game begins on v3 again
     assert not policy.on_floor
-    v3 = play_episode(make_policy('dqn+safety', model=LAWN_SET), garden)
+    lawn_set = TOUR_SET.rpartition(',')[0] if model is None else LAWN_SET  # v3 as in the set
+    v3 = play_episode(make_policy('dqn+safety', model=lawn_set), garden)
     assert on_lawn.path == v3.path
 
 

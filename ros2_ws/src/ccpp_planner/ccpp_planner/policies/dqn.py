@@ -4,7 +4,9 @@
 * ``dqn-thesis`` — the same with the thesis-preset model.
 * ``dqn+safety`` — what the planner node runs: known obstacles and the border are masked out, and
   when the policy loops (no new cell for `patience` moves) it takes the shortest known path to the
-  nearest unvisited cell.
+  nearest unvisited cell. A network marked '+warnsdorff' in its model set (the shipped v3) also
+  has every move but Warnsdorff's masked out where an unvisited neighbour is left: it settles the
+  ties of that rule (the unvisited neighbours with the fewest onward cells).
 
 ``dqn-rollout``, one step of rollout over dqn+safety, lives with the rollout planners.
 
@@ -27,6 +29,11 @@ the shipped models. A part 'c.pt@floor' adds a floor network, which plays where 
 network would once the known map looks like a floor. A floor part that names a classical planner
 instead ('known-tour@floor') hands the floors to that planner: from the decision the rule holds,
 its moves are the planner's own, behind the safety layer's escape route when one is under way.
+A part 'b.pt+warnsdorff' marks its network to choose among Warnsdorff's moves behind the safety
+layer (`not_fewest_onward`). The shipped v3 is marked: it departs from that rule's moves in
+about 0.2 % of its decisions on lawns (31 of 14 322 on 15 tuning games), and those departures
+cost more than they saved (docs/benchmark.md, "v3 settles Warnsdorff's ties"). The v2 network
+is not: on 300 tuning thesis games the mark lost (32 better, 46 worse).
 """
 
 import copy
@@ -48,8 +55,8 @@ from ccpp_planner.policies.classical import is_unvisited_free
 
 MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt'}
 FEWEST_FIRST = '+warnsdorff'
-'The mark of a set part whose network chooses among the moves of Warnsdorff\'s rule.'
-MODEL_SET = {'ccpp': 'ccpp_dqn.pt@17,ccpp_v3_scale.pt,known-tour@floor',
+"The mark of a set part whose network chooses among the moves of Warnsdorff's rule."
+MODEL_SET = {'ccpp': 'ccpp_dqn.pt@17,ccpp_v3_scale.pt+warnsdorff,known-tour@floor',
              'thesis': 'thesis_dqn.pt'}
 
 
@@ -139,14 +146,15 @@ class DqnPolicy(Policy):
         self.fewest_first = {id(network) for _, path, network, *_ in self.models
                              if path in marked} | (
             {id(self.floor[1])} if self.floor and self.floor[0] in marked else set())
-        'The networks (by id) that choose among the moves of Warnsdorff\'s rule (+warnsdorff).'
+        "The networks (by id) that choose among the moves of Warnsdorff's rule (+warnsdorff)."
         self.on_floor = False
         # What each network decides with: numpy for the ccpp perceptrons (decision_forward).
         self.forwards = {id(network): decision_forward(path)
                          for path, network in [m[1:3] for m in self.models] + (
                              [self.floor[:2]] if self.floor else [])}
         self.model_path = ', '.join(
-            f'{path}' + (f' (up to {side} cells a side)' if side else '')
+            f'{path}' + (" (among Warnsdorff's moves)" if path in marked else '')
+            + (f' (up to {side} cells a side)' if side else '')
             for side, path, *_ in self.models) + (
             f', {floor_path} (on building floors)' if floor_path else '')
         if self.floor or self.floor_planner:
