@@ -145,6 +145,17 @@ class SpiralPlanner(BacktrackingPlanner):
         return self.heading
 
 
+def fewest_onward_moves(known: np.ndarray, robot: Cell, order) -> List[int]:
+    """Return Warnsdorff's moves, in `order`: onto the unvisited neighbours of fewest onward cells.
+
+    [] when no unvisited free neighbour is left.
+    """
+    degrees = [(onward_degree(known, neighbour(robot, action), robot), action)
+               for action in order if is_unvisited_free(known, neighbour(robot, action))]
+    fewest = min((degree for degree, _ in degrees), default=None)
+    return [action for degree, action in degrees if degree == fewest]
+
+
 class WarnsdorffPlanner(SpiralPlanner):
     """Warnsdorff's rule with backtracking: fewest onward cells first.
 
@@ -156,13 +167,9 @@ class WarnsdorffPlanner(SpiralPlanner):
     """
 
     def local_move(self, known, robot):
-        degrees = [(onward_degree(known, neighbour(robot, action), robot), action)
-                   for action in turn_order(self.heading)
-                   if is_unvisited_free(known, neighbour(robot, action))]
-        if not degrees:
+        tied = fewest_onward_moves(known, robot, turn_order(self.heading))
+        if not tied:
             return None
-        fewest = min(degree for degree, _ in degrees)
-        tied = [action for degree, action in degrees if degree == fewest]
         return tied[0] if len(tied) == 1 else self.settle_tie(tied, known, robot)
 
     def settle_tie(self, tied: List[int], known: np.ndarray, robot: Cell) -> int:

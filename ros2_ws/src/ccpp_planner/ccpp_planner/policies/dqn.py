@@ -47,11 +47,11 @@ import torch
 from ccpp_planner.dqn import floor as floor_rule
 from ccpp_planner.dqn.observation import make_observation, plans_a_tour
 from ccpp_planner.dqn.policy_file import decision_forward, load_policy
-from ccpp_planner.game.grid import ACTION_STEPS, Cell, neighbour, VISITED
-from ccpp_planner.game.search import (action_towards, blocked_moves, onward_degree,
-                                      path_to_nearest_unvisited, route_still_valid)
+from ccpp_planner.game.grid import ACTION_STEPS, Cell, VISITED
+from ccpp_planner.game.search import (action_towards, blocked_moves, path_to_nearest_unvisited,
+                                      route_still_valid)
 from ccpp_planner.policies.base import Policy, shipped_file
-from ccpp_planner.policies.classical import is_unvisited_free
+from ccpp_planner.policies.classical import fewest_onward_moves
 
 MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt'}
 FEWEST_FIRST = '+warnsdorff'
@@ -348,17 +348,12 @@ def not_fewest_onward(known: np.ndarray, robot: Cell) -> np.ndarray:
     """Return, per move, whether Warnsdorff's rule would not make it (all False: no rule).
 
     Where an unvisited free neighbour is left, the rule steps onto one of those with the fewest
-    onward cells (`onward_degree`); every other move is not the rule's. Where none is left, the
-    rule has no move and nothing is excluded.
+    onward cells (`fewest_onward_moves`, warnsdorff-bt's own); every other move is not the
+    rule's. Where none is left, the rule has no move and nothing is excluded.
     """
-    cells = [neighbour(robot, action) for action in range(len(ACTION_STEPS))]
-    degrees = [onward_degree(known, cell, robot) if is_unvisited_free(known, cell) else None
-               for cell in cells]
-    known_degrees = [degree for degree in degrees if degree is not None]
-    if not known_degrees:
-        return np.zeros(len(cells), dtype=bool)
-    fewest = min(known_degrees)
-    return np.array([degree != fewest for degree in degrees])
+    moves = range(len(ACTION_STEPS))
+    rule = fewest_onward_moves(known, robot, moves)
+    return np.array([bool(rule) and move not in rule for move in moves])
 
 
 def dqn(seed: int = 0, model: Optional[Path] = None) -> Policy:
