@@ -11,17 +11,17 @@ from ccpp_planner.game.grid import neighbour
 from ccpp_planner.game.maps import Episode, garden_episodes, parse_map_spec, thesis_episodes
 from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import CLASSICAL_POLICIES, make_policy
-from ccpp_planner.policies.tour import KnownTourPlanner, one_decision_late
+from ccpp_planner.policies.tour import KnownTourPlanner, one_decision_late, tied_first_cities
 from ccpp_planner.runtime.plan_worker import start_plan_worker
 
 
 @pytest.mark.parametrize('name', ['spiral-bt', 'boustrophedon-bt', 'greedy', 'warnsdorff-bt',
-                                  'known-tour'])
+                                  'known-tour', 'known-tour-ties'])
 def test_backtracking_planners_cover_every_reachable_cell_given_enough_budget(name):
     policy = make_policy(name)
     # known-tour solves a tour on the known map at every decision: on two 24 x 24 gardens that
     # alone took 40 s of the test run, so it covers gardens of 16 and fewer thesis maps.
-    tour = name == 'known-tour'
+    tour = name.startswith('known-tour')
     episodes = (thesis_episodes(10 if tour else 30, seed=2)
                 + garden_episodes(2, seed=4, size=16 if tour else 24))
     for episode in episodes:
@@ -148,6 +148,51 @@ def test_known_tour_covers_cluttered_floors_in_fewer_moves_than_warnsdorff_bt():
     assert sum(r.moves for r in tour) < sum(r.moves for r in bt)
 
 
+def test_a_tours_tied_first_cities_are_those_that_begin_an_equally_short_path():
+    # A 2 x 2 block, the robot in a corner (city 0 at (0, 0); cities 1 to 3 at (0, 1), (1, 0),
+    # (1, 1)): right first (0-1-3-2) and down first (0-2-3-1) both take 3 steps.
+    cells = np.array([(0, 0), (0, 1), (1, 0), (1, 1)])
+    distances = np.abs(cells[:, None] - cells[None]).sum(axis=2)
+    assert tied_first_cities(distances, [0, 1, 3, 2]) == [2]
+    # A corridor of five cells, the robot in the middle (cities 1 to 4 at cells 0, 1, 3, 4):
+    # left first (2-1-0-3-4) takes 6 steps, and so does cell 0 first, over cell 1. Right first
+    # (2-3-4-1-0) is as short, but it moves two cities to the front: one change does not see it.
+    cells = np.array([2, 0, 1, 3, 4])
+    distances = np.abs(np.subtract.outer(cells, cells))
+    assert tied_first_cities(distances, [0, 2, 1, 3, 4]) == [1]
+    # From the corridor's end there is one shortest path, and nothing ties with it.
+    cells = np.arange(5)
+    distances = np.abs(np.subtract.outer(cells, cells))
+    assert tied_first_cities(distances, [0, 1, 2, 3, 4]) == []
+
+
+def test_known_tour_ties_steps_first_onto_the_tied_cell_with_fewer_onward_cells():
+    # A 2 x 2 block of free cells, the robot in its top-left corner; the cell right of it also
+    # borders an unknown cell. Right first and down first are tours of the same 3 steps, and LKH
+    # plans right. Warnsdorff's rule takes the tied cell with fewer onward cells, down (1, 0),
+    # and plans afresh from there.
+    known = np.full((3, 3), 2, dtype=np.uint8)   # obstacles
+    known[0:2, 0:2] = 1                          # free, unvisited
+    known[0, 0] = 3                              # the robot's cell, visited
+    known[0, 2] = 0                              # unknown
+    plain, tied = make_policy('known-tour', late=False), make_policy('known-tour-ties', late=False)
+    for policy in (plain, tied):
+        policy.reset(known, (0, 0), 100)
+    assert plain.act(known, (0, 0), 100) == 3 and plain.route == [(0, 1)], 'right'
+    assert tied.act(known, (0, 0), 100) == 1 and tied.route == [(1, 0)], 'down'
+
+
+def test_known_tour_ties_covers_cluttered_floors_in_fewer_moves_than_known_tour():
+    # Settling the tour's ties by Warnsdorff's rule (docs/benchmark.md, "known-tour-ties"): the
+    # pockets a tied tour would leave for later are covered while the robot is next to them.
+    # Seed 5 is neither a tuning nor a held-out seed.
+    episodes = list(parse_map_spec('indoor:3:5:32'))
+    tied = [play_episode(make_policy('known-tour-ties'), e) for e in episodes]
+    tour = [play_episode(make_policy('known-tour'), e) for e in episodes]
+    assert all(r.complete and r.bumps == 0 for r in tied)
+    assert sum(r.moves for r in tied) < sum(r.moves for r in tour)
+
+
 def test_known_tour_plays_the_same_path_every_time():
     # Its solver is capped by trials, not by time: the benchmark's games repeat on any machine.
     episode = next(iter(parse_map_spec('rooms:1:6:20')))
@@ -174,8 +219,8 @@ def test_known_tour_holds_its_target_while_the_route_there_stays_open():
     assert policy.route[-1] == (0, 3)
 
 
-@pytest.mark.parametrize('option', [{'horizon': 0}, {'trials': 0}])
-def test_known_tour_refuses_a_horizon_or_trials_below_one(option):
+@pytest.mark.parametrize('option', [{'horizon': 0}, {'trials': 0}, {'ties': 'rollout'}])
+def test_known_tour_refuses_a_horizon_or_trials_below_one_or_an_unknown_tie_rule(option):
     with pytest.raises(ValueError, match='known-tour'):
         make_policy('known-tour', **option)
 
@@ -196,13 +241,15 @@ def test_known_tour_planned_late_follows_the_map_of_the_decision_before():
     assert late.route[-1] == (0, 2), 'planned on the map before the obstacle was seen'
 
 
-def test_known_tour_planned_late_plays_the_same_path_with_a_plan_worker_as_without():
+@pytest.mark.parametrize('name', ['known-tour', 'known-tour-ties'])
+def test_known_tour_planned_late_plays_the_same_path_with_a_plan_worker_as_without(name):
     # The node's worker process makes each next plan while the robot drives; no move changes.
     episode = next(iter(parse_map_spec('rooms:1:6:20')))
-    alone = play_episode(make_policy('known-tour'), episode)
+    alone = play_episode(make_policy(name), episode)
     worker = start_plan_worker()
     try:
-        policy = KnownTourPlanner(late=True)
+        policy = make_policy(name)
+        assert policy.late
         planned = []
         heading_for = policy.heading_for
 

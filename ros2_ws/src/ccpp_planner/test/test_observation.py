@@ -165,7 +165,7 @@ def test_v4_is_v3_plus_the_move_known_tour_would_make_in_the_same_game(late):
     game.step(np.array([against]))
     robot = (int(game.robot[0, 0]), int(game.robot[0, 1]))
     seen = one_decision_late(before, game.known[0], robot) if late else game.known[0]
-    route = KnownTourPlanner().plan(seen, robot)
+    route = KnownTourPlanner().plan(seen, robot).route
     _, features = v4.build(game.known, game.robot, game.budget_left)
     assert features[0, 30 + action_towards(robot, route[0])] == 1
 

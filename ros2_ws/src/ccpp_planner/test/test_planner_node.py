@@ -78,7 +78,7 @@ def no_target_is_a_known_obstacle(node):
 
 @pytest.mark.slow
 @pytest.mark.parametrize('policy', ['dqn+safety', 'dqn-rollout', 'warnsdorff-bt',
-                                    'warnsdorff-learned', 'known-tour'])
+                                    'warnsdorff-learned', 'known-tour', 'known-tour-ties'])
 def test_every_kind_of_planner_covers_a_small_grid_world_without_entering_an_obstacle(ros, policy):
     obstacles = np.zeros((6, 6), dtype=bool)
     obstacles[2, 2:4] = True

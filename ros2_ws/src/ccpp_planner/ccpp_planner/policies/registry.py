@@ -28,6 +28,7 @@ POLICIES: Dict[str, Tuple[str, str]] = {
     'warnsdorff-ties': (_ROLLOUT, 'warnsdorff_ties'),
     'warnsdorff-learned': (_TIE_RULE, 'warnsdorff_learned'),
     'known-tour': (_TOUR, 'KnownTourPlanner'),
+    'known-tour-ties': (_TOUR, 'known_tour_ties'),
     'dqn': (_DQN, 'dqn'),
     'dqn-thesis': (_DQN, 'dqn_thesis'),
     'dqn+safety': (_DQN, 'dqn_safety'),
@@ -36,7 +37,8 @@ POLICIES: Dict[str, Tuple[str, str]] = {
 
 CLASSICAL_POLICIES: Tuple[str, ...] = ('random', 'spiral', 'boustrophedon', 'spiral-bt',
                                        'boustrophedon-bt', 'greedy', 'warnsdorff-bt',
-                                       'warnsdorff-rollout', 'warnsdorff-ties', 'known-tour')
+                                       'warnsdorff-rollout', 'warnsdorff-ties', 'known-tour',
+                                       'known-tour-ties')
 NETWORK_POLICIES: Tuple[str, ...] = ('dqn', 'dqn-thesis', 'dqn+safety', 'dqn-rollout')
 # The planners with learned parameters: the networks, and warnsdorff-learned's tie rule.
 LEARNED_POLICIES: Tuple[str, ...] = NETWORK_POLICIES + ('warnsdorff-learned',)

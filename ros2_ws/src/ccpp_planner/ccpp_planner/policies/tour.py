@@ -25,6 +25,15 @@ makes the same plan itself. Planned late the tour also needs fewer moves: on the
 1.0463 against 1.0535 (44 better, 5 worse), fields 1.0515 against 1.0702 (15 / 5), gardens
 1.0480 against 1.0533 (19 / 11), level on indoor floors (docs/benchmark.md, "A tour planned one
 decision late"). `late=False` plans on the present map, as before.
+
+`known-tour-ties` is the same planner with the ties of its tour settled by Warnsdorff's rule. On a
+grid many tours are as short as the one LKH returns, and they begin with different moves: sweep a
+strip up or down, take this pocket now or on the way back. A plan's tied first cities are those
+that a 2-opt or or-opt change of the planned order brings to the front at no extra length
+(`TourPlan.tied`). Where the tied first moves include unvisited neighbours and the plan's own move
+is not among those of them with the fewest onward cells, the planner takes the first of those
+instead, and plans again from there: like warnsdorff-bt, it covers the cell that would otherwise
+become a dead end first.
 """
 
 from collections import deque
@@ -34,14 +43,26 @@ from typing import Dict, List, NamedTuple, Optional
 import numpy as np
 from scipy.sparse.csgraph import shortest_path
 
-from ccpp_planner.game.grid import ACTION_STEPS, Cell, FREE, VISITED
+from ccpp_planner.game.grid import ACTION_STEPS, Cell, FREE, neighbour, VISITED
 from ccpp_planner.game.search import action_towards, route_still_valid
 from ccpp_planner.game.tsp import grid_graph, solve_open_path
 from ccpp_planner.policies.base import Policy
+from ccpp_planner.policies.classical import fewest_onward_moves
 
 STEPS = [tuple(step) for step in ACTION_STEPS.tolist()]
 PLAN_TIMEOUT = 5.0
 "Seconds a decision waits for the worker's plan before it makes the plan itself."
+TIE_RULES = ('plan', 'warnsdorff')
+"How a planner settles its tour's ties: LKH's own first city, or Warnsdorff's rule among them."
+
+
+class TourPlan(NamedTuple):
+    """A fresh plan: the route to the tour's first city and those to its tied first cities."""
+
+    route: List[Cell]
+    'The route (robot excluded) to the first city of the tour; [] when nothing is in reach.'
+    tied: List[List[Cell]]
+    'The routes to the other cities that begin a tour as short (a 2-opt or or-opt change).'
 
 
 def known_distances(traversable: np.ndarray, cities: List[Cell]) -> np.ndarray:
@@ -77,7 +98,7 @@ class Ahead(NamedTuple):
     seen: np.ndarray
     'The map it is planned on (one_decision_late).'
     route: Optional[List[Cell]]
-    'The held route, still valid there; None: a fresh plan is on its way.'
+    'The held route, still valid there; None: a fresh plan (a TourPlan) is on its way.'
     plan: Optional[Future]
 
 
@@ -85,7 +106,10 @@ class KnownTourPlanner(Policy):
     """Drive to the first cell of an open tour through the `horizon` nearest unvisited cells."""
 
     def __init__(self, seed: int = 0, horizon: int = 160, trials: int = 5,
-                 late: bool = True) -> None:
+                 late: bool = True, ties: str = 'plan') -> None:
+        if ties not in TIE_RULES:
+            raise ValueError(f'known-tour ties must be one of {", ".join(TIE_RULES)}, '
+                             f'not {ties!r}')
         if horizon < 1:
             raise ValueError(f'known-tour horizon must be at least 1 cell, not {horizon}')
         if trials < 1:
@@ -96,6 +120,7 @@ class KnownTourPlanner(Policy):
             raise RuntimeError(f'known-tour needs the elkai package (pip install elkai): {error}')
         self.horizon, self.trials, self.seed = horizon, trials, seed + 1  # LKH's seed is >= 1
         self.late = late
+        self.ties = ties
         self.route: List[Cell] = []
         self.previous: Optional[np.ndarray] = None  # late: the known map of the last decision
         self.ahead: Optional[Ahead] = None
@@ -116,15 +141,27 @@ class KnownTourPlanner(Policy):
 
     def act(self, known, robot, budget_left):
         if not self.late:
-            self.route = self.follow(known, robot)
-            return action_towards(robot, self.route[0]) if self.route else 0
-        ahead, self.ahead = self.ahead, None
-        if ahead is not None and ahead.cell == robot:
-            self.route = ahead.route if ahead.route is not None else self.planned(ahead)
+            plan = self.follow(known, robot)
         else:
-            self.route = self.follow(one_decision_late(self.previous, known, robot), robot)
-        self.previous = known.copy()
-        return action_towards(robot, self.route[0]) if self.route else 0
+            ahead, self.ahead = self.ahead, None
+            if ahead is not None and ahead.cell == robot:
+                plan = TourPlan(ahead.route, []) if ahead.route is not None else (
+                    self.planned(ahead))
+            else:
+                plan = self.follow(one_decision_late(self.previous, known, robot), robot)
+            self.previous = known.copy()
+        self.route = plan.route
+        if not self.route:
+            return 0
+        move = action_towards(robot, self.route[0])
+        if self.ties == 'warnsdorff' and plan.tied:
+            tied = sorted({move} | {action_towards(robot, route[0]) for route in plan.tied})
+            rule = fewest_onward_moves(known, robot, tied)
+            if rule and move not in rule:
+                # The rule's move, then a fresh plan from the cell it reaches.
+                move = rule[0]
+                self.route = [neighbour(robot, move)]
+        return move
 
     def heading_for(self, cell: Cell, worker: Optional[Executor] = None) -> None:
         """Begin the next decision's route, from `cell`, on the map of the decision just made."""
@@ -136,13 +173,14 @@ class KnownTourPlanner(Policy):
             self.ahead = Ahead(cell, seen, route, None)
         else:
             try:
-                plan = worker.submit(plan_tour, seen, cell, self.horizon, self.trials, self.seed)
+                plan = worker.submit(plan_tour, seen, cell, self.horizon, self.trials, self.seed,
+                                     self.ties != 'plan')
             except RuntimeError:  # a broken (BrokenProcessPool) or shut-down worker: act plans
                 return
             self.ahead = Ahead(cell, seen, None, plan)
 
-    def planned(self, ahead: Ahead) -> List[Cell]:
-        """Return the route a worker planned; if the worker failed, plan it here."""
+    def planned(self, ahead: Ahead) -> TourPlan:
+        """Return the plan a worker made; if the worker failed, plan it here."""
         assert ahead.plan is not None
         try:
             return ahead.plan.result(timeout=PLAN_TIMEOUT)
@@ -153,20 +191,22 @@ class KnownTourPlanner(Policy):
         """Return the held route as seen from `robot` (its first cell dropped once reached)."""
         return self.route[1:] if self.route and self.route[0] == robot else list(self.route)
 
-    def follow(self, known: np.ndarray, robot: Cell) -> List[Cell]:
+    def follow(self, known: np.ndarray, robot: Cell) -> TourPlan:
         """Return the held route while it is valid on `known`, else a fresh plan ([]: none)."""
         route = self.held(robot)
-        return route if route and route_still_valid(known, robot, route) else (
+        return TourPlan(route, []) if route and route_still_valid(known, robot, route) else (
             self.plan(known, robot))
 
-    def plan(self, known: np.ndarray, robot: Cell) -> List[Cell]:
-        """Return the route (robot excluded) to the first city of a fresh tour; [] if none."""
-        return plan_tour(known, robot, self.horizon, self.trials, self.seed)
+    def plan(self, known: np.ndarray, robot: Cell) -> TourPlan:
+        """Return a fresh plan: the route (robot excluded) to the tour's first city; [] if none."""
+        return plan_tour(known, robot, self.horizon, self.trials, self.seed, self.ties != 'plan')
 
 
-def plan_tour(known: np.ndarray, robot: Cell, horizon: int, trials: int, seed: int) -> List[Cell]:
-    """Return the route (robot excluded) to the first city of a fresh tour; [] if none.
+def plan_tour(known: np.ndarray, robot: Cell, horizon: int, trials: int, seed: int,
+              ties: bool = False) -> TourPlan:
+    """Return a fresh plan: the route (robot excluded) to the first city of a tour; [] if none.
 
+    With `ties`, also the routes to the tour's tied first cities (`tied_first_cities`).
     A plain function of its arguments, so that a worker process can make the plan.
     """
     rows, cols = known.shape
@@ -185,15 +225,43 @@ def plan_tour(known: np.ndarray, robot: Cell, horizon: int, trials: int, seed: i
                 if known[onward] == FREE:
                     nearest.append(onward)
     if not nearest:
-        return []
-    target = nearest[0]
-    if len(nearest) > 1:
-        cities = [robot] + nearest
-        # Capped by trials, not by time, so the route is the same on any machine; the 1 s
-        # time limit is only a guard.
-        order = solve_open_path(known_distances(traversable, cities), 0, 1.0, seed, trials)
-        target = cities[order[1]]
-    route = [target]
-    while parent[route[-1]] != robot:
-        route.append(parent[route[-1]])  # type: ignore[arg-type]
-    return route[::-1]
+        return TourPlan([], [])
+
+    def route_to(target: Cell) -> List[Cell]:
+        route = [target]
+        while parent[route[-1]] != robot:
+            route.append(parent[route[-1]])  # type: ignore[arg-type]
+        return route[::-1]
+    if len(nearest) == 1:
+        return TourPlan(route_to(nearest[0]), [])
+    cities = [robot] + nearest
+    distances = known_distances(traversable, cities)
+    # Capped by trials, not by time, so the route is the same on any machine; the 1 s time limit
+    # is only a guard.
+    order = solve_open_path(distances, 0, 1.0, seed, trials)
+    tied = tied_first_cities(distances, order) if ties else []
+    return TourPlan(route_to(cities[order[1]]), [route_to(cities[city]) for city in tied])
+
+
+def tied_first_cities(distances: np.ndarray, order: List[int]) -> List[int]:
+    """Return the cities that begin an open path from `order[0]` no longer than `order`'s.
+
+    Each is brought to the front of the path by one change of it: a 2-opt move (the path's
+    stretch up to the city reversed) or an or-opt move (the city alone moved to the front). A
+    local check, not a second solve: it costs one pass over the path.
+    """
+    d, o = distances, list(order)
+    tied = []
+    for p in range(2, len(o)):
+        after = d[o[1], o[p + 1]] - d[o[p], o[p + 1]] if p + 1 < len(o) else 0
+        two_opt = d[o[0], o[p]] - d[o[0], o[1]] + after
+        after = d[o[p - 1], o[p + 1]] - d[o[p], o[p + 1]] if p + 1 < len(o) else 0
+        or_opt = (d[o[0], o[p]] + d[o[p], o[1]] - d[o[0], o[1]] - d[o[p - 1], o[p]] + after)
+        if min(two_opt, or_opt) <= 0:
+            tied.append(o[p])
+    return tied
+
+
+def known_tour_ties(seed: int = 0, **options) -> KnownTourPlanner:
+    """Return known-tour with its tour's ties settled by Warnsdorff's rule (`known-tour-ties`)."""
+    return KnownTourPlanner(seed=seed, ties='warnsdorff', **options)
