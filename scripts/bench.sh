@@ -21,8 +21,9 @@ if [[ $what == all || $what == thesis ]]; then
         --policies $classical,warnsdorff-rollout,dqn,dqn+safety,dqn-rollout,dqn-thesis,offline
 fi
 if [[ $what == all || $what == robot ]]; then
-    # known-tour plans a tour at each target, 20-45 ms a step: about 40 s a 32 x 32 garden.
-    robot=$classical,known-tour,dqn,dqn+safety,offline
+    # known-tour and known-tour-ties plan a tour at each target, 20-45 ms a step: about 40 s a
+    # 32 x 32 garden each.
+    robot=$classical,known-tour,known-tour-ties,dqn,dqn+safety,offline
     bench --maps garden:100:11:32 --policies $robot --out "$root/out/bench-garden-32"
     bench --maps field:50:11:48 --policies $robot --out "$root/out/bench-field-48"
     bench --maps rooms:50:11:40 --policies $robot --out "$root/out/bench-rooms-40"

@@ -25,7 +25,8 @@ class PlannerParameters:
                             'by rollouts at 10-30 ms a decision; known-tour, a tour of the '
                             'nearest known unvisited cells, the fewest moves on cluttered floors '
                             '(behind on open lawns), planned while the robot drives (see '
-                            'plan_ahead); warnsdorff-bt, '
+                            "plan_ahead); known-tour-ties, the same with its tour's ties "
+                            "settled by Warnsdorff's rule; warnsdorff-bt, "
                             'greedy, boustrophedon-bt, '
                             'spiral-bt, ...); the safety layer guards every choice',
                             read_only=True)
@@ -37,9 +38,10 @@ class PlannerParameters:
                                 "'b.pt+warnsdorff' chooses among the moves of Warnsdorff's rule "
                                 'behind the safety layer; empty: the shipped set, ccpp_dqn.pt up '
                                 'to 17 cells a side, ccpp_v3_scale.pt+warnsdorff above and '
-                                'known-tour on building floors',
+                                'known-tour-ties on building floors',
                                 read_only=True)
-    plan_ahead: bool = parameter(True, 'a planner that plans ahead (known-tour, also on the '
+    plan_ahead: bool = parameter(True, 'a planner that plans ahead (known-tour and '
+                                 'known-tour-ties, also on the '
                                  "shipped set's building floors; a ccpp v4 network, whose tour "
                                  'feature it plans) makes its next plan in '
                                  'a worker process while the robot drives, so that a decision '

@@ -10,8 +10,8 @@ from ccpp_planner.game.maps import parse_map_spec
 from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import make_policy
 
-TOUR_SET = 'ccpp_dqn.pt@17,ccpp_v3_scale.pt+warnsdorff,known-tour@floor'
-'The shipped set (ccpp_planner.policies.dqn.MODEL_SET): known-tour plays the building floors.'
+TOUR_SET = 'ccpp_dqn.pt@17,ccpp_v3_scale.pt+warnsdorff,known-tour-ties@floor'
+'The shipped set (ccpp_planner.policies.dqn.MODEL_SET): known-tour-ties plays the building floors.'
 FLOOR_SET = 'ccpp_dqn.pt@17,ccpp_v3_scale.pt,ccpp_v4_late.pt@floor'
 'The opt-in set whose floors the v4 network plays.'
 LAWN_SET = 'ccpp_dqn.pt@17,ccpp_v3_scale.pt'
@@ -130,7 +130,7 @@ def test_a_planner_named_as_the_floor_part_plays_the_floor_move_for_move_after_t
     from ccpp_planner.game.coverage_game import CoverageGames
     room = next(iter(parse_map_spec('rooms:1:31:24')))
     policy = make_policy('dqn+safety')  # the shipped set
-    assert policy.floor is None and policy.floor_planner.name == 'known-tour'
+    assert policy.floor is None and policy.floor_planner.name == 'known-tour-ties'
     assert policy.plans_ahead and policy.plans_ahead_on((24, 24))
     assert not policy.plans_ahead_on((16, 16))  # v2 plays there, and never hands over
 
@@ -150,12 +150,12 @@ def test_a_planner_named_as_the_floor_part_plays_the_floor_move_for_move_after_t
         game.step(np.array(v3_moves[-1:]))
     handed_over = v3_moves.pop()  # the decision that handed the game over took the tour's move
     assert v3_moves  # v3 made the first moves
-    # From that decision on, the moves are known-tour's own: the registered planner, started on
+    # From that decision on, the moves are known-tour-ties' own: the registered planner, started on
     # that decision's state, makes the same moves to the end.
     twin = new_game()
     for move in v3_moves:
         twin.step(np.array([move]))
-    tour = make_policy('known-tour')
+    tour = make_policy('known-tour-ties')
     tour.reset(*state(twin))
     assert tour.act(*state(twin)) == handed_over
     twin.step(np.array([handed_over]))

@@ -1,10 +1,10 @@
 """Whether the known map is a building floor: the rule that hands a game to the floor player.
 
 The ccpp set plays the v3 network on lawns, where it is the best planner here, and hands a game
-to its floor player (known-tour in the shipped set, or the opt-in v4 network, the tour's move as
-a feature) once the robot has seen that it drives a building floor, where v3 needs 7-12 % more
-moves than a tour of the known map (docs/benchmark.md, "The floor rule"). Two signs, either of
-which is enough:
+to its floor player (known-tour-ties in the shipped set, or the opt-in v4 network, the tour's
+move as a feature) once the robot has seen that it drives a building floor, where v3 needs
+7-12 % more moves than a tour of the known map (docs/benchmark.md, "The floor rule"). Two
+signs, either of which is enough:
 
 * **a door**: a gap of one to three traversable cells in a straight, one-cell-thin wall, with at
   least two wall cells on each side. A cell of a thin wall is a known obstacle with known

@@ -18,12 +18,14 @@ and 23 (40 maps a size, `ccpp-bench --maps garden:40:SEED:SIDE --model ...`), mo
 cell, v2 against the shipped v3: at 16 cells (seed 21) 1.0548 / 1.0566, at 17 cells (seeds 22,
 23) 1.0458 / 1.0393 and 1.0441 / 1.0455, at 18 cells (seeds 21, 22, 23) 1.046 / 1.0375, 1.0395 /
 1.0359 and 1.0443 / 1.0397, at 19 cells (seeds 22, 23) 1.0419 / 1.0371 and 1.0398 / 1.0336
-(docs/benchmark.md section 1b). Above 17 cells, the classical planner `known-tour` (a tour of
-the known map) takes a game over once the known map looks like a building floor
-(`ccpp_planner.dqn.floor`) and plays it to the end: on the floors v3 needs 7-12 % more moves than
-that tour and no network trained here beat it there, on the lawns v3 is the best planner here
-(docs/benchmark.md, "The floor rule" and "Building floors handed to known-tour"). The v4 network
-`ccpp_v4_late.pt`, which played the floors before, stays opt-in ('...,ccpp_v4_late.pt@floor').
+(docs/benchmark.md section 1b). Above 17 cells, the classical planner `known-tour-ties` (a tour
+of the known map, its ties settled by Warnsdorff's rule) takes a game over once the known map
+looks like a building floor (`ccpp_planner.dqn.floor`) and plays it to the end: on the floors
+v3 needs 7-12 % more moves than such a tour and no network trained here beat it there, on the
+lawns v3 is the best planner here (docs/benchmark.md, "The floor rule", "Building floors
+handed to known-tour" and "known-tour-ties"; known-tour played the floors until 2026-12-24).
+The v4 network `ccpp_v4_late.pt`, which played the floors before, stays opt-in
+('...,ccpp_v4_late.pt@floor').
 A `model` of the form 'a.pt@19,b.pt' gives any set by size; a bare file name is looked up among
 the shipped models. A part 'c.pt@floor' adds a floor network, which plays where the set's last
 network would once the known map looks like a floor. A floor part that names a classical planner
@@ -56,7 +58,7 @@ from ccpp_planner.policies.classical import fewest_onward_moves
 MODEL_FILES = {'ccpp': 'ccpp_dqn.pt', 'thesis': 'thesis_dqn.pt'}
 FEWEST_FIRST = '+warnsdorff'
 "The mark of a set part whose network chooses among the moves of Warnsdorff's rule."
-MODEL_SET = {'ccpp': 'ccpp_dqn.pt@17,ccpp_v3_scale.pt+warnsdorff,known-tour@floor',
+MODEL_SET = {'ccpp': 'ccpp_dqn.pt@17,ccpp_v3_scale.pt+warnsdorff,known-tour-ties@floor',
              'thesis': 'thesis_dqn.pt'}
 
 
