@@ -138,14 +138,19 @@ def test_a_backtracking_planner_moved_off_its_route_replans_from_where_it_is(nam
     assert neighbour((2, 2), action) == policy.route[0], 'the move follows the new route'
 
 
-def test_known_tour_covers_cluttered_floors_in_fewer_moves_than_warnsdorff_bt():
-    # The point of the planner (docs/benchmark.md, "known-tour"): on floors with pockets it
-    # visits each pocket while it is next to it. Seed 5 is neither a tuning nor a held-out seed.
+@pytest.mark.parametrize('planner, baseline', [('known-tour', 'warnsdorff-bt'),
+                                               ('known-tour-ties', 'known-tour')])
+def test_a_tour_covers_cluttered_floors_in_fewer_moves_than_the_planner_it_improves_on(
+        planner, baseline):
+    # The point of known-tour (docs/benchmark.md, "known-tour"): on floors with pockets it visits
+    # each pocket while it is next to it. The point of known-tour-ties (docs/benchmark.md,
+    # "known-tour-ties"): the pockets an equally short tour would leave for later are covered
+    # while the robot is next to them. Seed 5 is neither a tuning nor a held-out seed.
     episodes = list(parse_map_spec('indoor:3:5:32'))
-    tour = [play_episode(make_policy('known-tour'), e) for e in episodes]
-    bt = [play_episode(make_policy('warnsdorff-bt'), e) for e in episodes]
-    assert all(r.complete and r.bumps == 0 for r in tour)
-    assert sum(r.moves for r in tour) < sum(r.moves for r in bt)
+    better = [play_episode(make_policy(planner), e) for e in episodes]
+    base = [play_episode(make_policy(baseline), e) for e in episodes]
+    assert all(r.complete and r.bumps == 0 for r in better)
+    assert sum(r.moves for r in better) < sum(r.moves for r in base)
 
 
 def test_a_tours_tied_first_cities_are_those_that_begin_an_equally_short_path():
@@ -180,17 +185,6 @@ def test_known_tour_ties_steps_first_onto_the_tied_cell_with_fewer_onward_cells(
         policy.reset(known, (0, 0), 100)
     assert plain.act(known, (0, 0), 100) == 3 and plain.route == [(0, 1)], 'right'
     assert tied.act(known, (0, 0), 100) == 1 and tied.route == [(1, 0)], 'down'
-
-
-def test_known_tour_ties_covers_cluttered_floors_in_fewer_moves_than_known_tour():
-    # Settling the tour's ties by Warnsdorff's rule (docs/benchmark.md, "known-tour-ties"): the
-    # pockets a tied tour would leave for later are covered while the robot is next to them.
-    # Seed 5 is neither a tuning nor a held-out seed.
-    episodes = list(parse_map_spec('indoor:3:5:32'))
-    tied = [play_episode(make_policy('known-tour-ties'), e) for e in episodes]
-    tour = [play_episode(make_policy('known-tour'), e) for e in episodes]
-    assert all(r.complete and r.bumps == 0 for r in tied)
-    assert sum(r.moves for r in tied) < sum(r.moves for r in tour)
 
 
 def test_known_tour_plays_the_same_path_every_time():
