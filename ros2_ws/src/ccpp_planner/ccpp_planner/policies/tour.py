@@ -61,8 +61,8 @@ class TourPlan(NamedTuple):
 
     route: List[Cell]
     'The route (robot excluded) to the first city of the tour; [] when nothing is in reach.'
-    tied: List[List[Cell]]
-    'The routes to the other cities that begin a tour as short (a 2-opt or or-opt change).'
+    tied: List[Cell]
+    'The first cells of the routes to the other cities that begin a tour as short.'
 
 
 def known_distances(traversable: np.ndarray, cities: List[Cell]) -> np.ndarray:
@@ -155,7 +155,7 @@ class KnownTourPlanner(Policy):
             return 0
         move = action_towards(robot, self.route[0])
         if self.ties == 'warnsdorff' and plan.tied:
-            tied = sorted({move} | {action_towards(robot, route[0]) for route in plan.tied})
+            tied = sorted({move} | {action_towards(robot, cell) for cell in plan.tied})
             rule = fewest_onward_moves(known, robot, tied)
             if rule and move not in rule:
                 # The rule's move, then a fresh plan from the cell it reaches.
@@ -206,7 +206,8 @@ def plan_tour(known: np.ndarray, robot: Cell, horizon: int, trials: int, seed: i
               ties: bool = False) -> TourPlan:
     """Return a fresh plan: the route (robot excluded) to the first city of a tour; [] if none.
 
-    With `ties`, also the routes to the tour's tied first cities (`tied_first_cities`).
+    With `ties`, also the first cells of the routes to its tied first cities
+    (`tied_first_cities`).
     A plain function of its arguments, so that a worker process can make the plan.
     """
     rows, cols = known.shape
@@ -240,7 +241,7 @@ def plan_tour(known: np.ndarray, robot: Cell, horizon: int, trials: int, seed: i
     # is only a guard.
     order = solve_open_path(distances, 0, 1.0, seed, trials)
     tied = tied_first_cities(distances, order) if ties else []
-    return TourPlan(route_to(cities[order[1]]), [route_to(cities[city]) for city in tied])
+    return TourPlan(route_to(cities[order[1]]), [route_to(cities[city])[0] for city in tied])
 
 
 def tied_first_cities(distances: np.ndarray, order: List[int]) -> List[int]:
@@ -253,10 +254,11 @@ def tied_first_cities(distances: np.ndarray, order: List[int]) -> List[int]:
     d, o = distances, list(order)
     tied = []
     for p in range(2, len(o)):
-        after = d[o[1], o[p + 1]] - d[o[p], o[p + 1]] if p + 1 < len(o) else 0
-        two_opt = d[o[0], o[p]] - d[o[0], o[1]] + after
-        after = d[o[p - 1], o[p + 1]] - d[o[p], o[p + 1]] if p + 1 < len(o) else 0
-        or_opt = (d[o[0], o[p]] + d[o[p], o[1]] - d[o[0], o[1]] - d[o[p - 1], o[p]] + after)
+        last = p + 1 == len(o)  # the city ends the path: no edge onwards to change
+        two_opt = d[o[0], o[p]] - d[o[0], o[1]] + (
+            0 if last else d[o[1], o[p + 1]] - d[o[p], o[p + 1]])
+        or_opt = d[o[0], o[p]] + d[o[p], o[1]] - d[o[0], o[1]] - d[o[p - 1], o[p]] + (
+            0 if last else d[o[p - 1], o[p + 1]] - d[o[p], o[p + 1]])
         if min(two_opt, or_opt) <= 0:
             tied.append(o[p])
     return tied
