@@ -42,6 +42,7 @@ from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import make_policy
 from ccpp_planner.policies.tie_rule import (LearnedTiesPlanner, load_rule, save_rule, SETTLES,
                                             TIE_FEATURES, warnsdorff_order)
+from ccpp_planner.policies.tour import KnownTourPlanner, warnsdorff_tour_rule
 
 INCOMPLETE = 3.0  # the fitness of a game left incomplete, in warnsdorff-bt's moves on it
 # The starting weight of the onward degree for a rule of every move: large enough that
@@ -80,19 +81,26 @@ class TieRuleConfig:
     start: str = ''
     ('A rule file to start from instead of warnsdorff-bt (its weights are the first mean; a '
      'feature it does not weigh starts with spread 1).')
+    planner: str = 'warnsdorff-bt'
+    ('The planner whose ties the rule settles, and the fitness baseline: warnsdorff-bt '
+     "(warnsdorff-learned's rule) or known-tour-ties (its tour's ties; the search starts from "
+     "known-tour-ties' own moves).")
     seed: int = 5
     jobs: int = 1
     ray: str = ''
 
 
 FIRST_RULE = TIE_FEATURES[:TIE_FEATURES.index('onward')]  # the 17 features of the first rule
+# "all": every feature but tour_first, which only known-tour's ties have (named, it is searched).
+WARNSDORFF_FEATURES = TIE_FEATURES[:TIE_FEATURES.index('tour_first')]
 
 
 def searched_features(spec: str) -> np.ndarray:
     """Return, per feature of TIE_FEATURES, whether the `--features` list `spec` searches it."""
     names = set()
     for name in (part.strip() for part in spec.split(',') if part.strip()):
-        names |= ({'first': set(FIRST_RULE), 'all': set(TIE_FEATURES)}.get(name) or {name})
+        names |= ({'first': set(FIRST_RULE), 'all': set(WARNSDORFF_FEATURES)}.get(name)
+                  or {name})
     unknown = sorted(names - set(TIE_FEATURES))
     if unknown:
         raise SystemExit(f'--features: unknown {unknown}; known: {TIE_FEATURES}')
@@ -119,10 +127,19 @@ def family_specs(families: str, seed: int, games: int) -> List[str]:
     return specs
 
 
-def moves_per_cell(weights: Optional[Sequence[float]], spec: str, settles: str = 'ties') -> float:
-    """Play `spec`'s one game with rule `weights` (None: warnsdorff-bt); its moves per cell."""
-    policy = (make_policy('warnsdorff-bt') if weights is None
-              else LearnedTiesPlanner(weights=weights, settles=settles))
+PLANNERS = ('warnsdorff-bt', 'known-tour-ties')
+# The planners whose ties a rule can settle.
+
+
+def moves_per_cell(weights: Optional[Sequence[float]], spec: str, settles: str = 'ties',
+                   planner: str = 'warnsdorff-bt') -> float:
+    """Play `spec`'s one game with rule `weights` (None: `planner` itself); its moves per cell."""
+    if weights is None:
+        policy = make_policy(planner)
+    elif planner == 'known-tour-ties':
+        policy = KnownTourPlanner(ties='learned', weights=weights)
+    else:
+        policy = LearnedTiesPlanner(weights=weights, settles=settles)
     (episode,) = parse_map_spec(spec)
     result = play_episode(policy, episode)
     if not result.complete:
@@ -131,10 +148,11 @@ def moves_per_cell(weights: Optional[Sequence[float]], spec: str, settles: str =
 
 
 def fitness(fan: FanOut, population: Sequence[np.ndarray], specs: List[str],
-            desc: str, settles: str = 'ties') -> Tuple[np.ndarray, float]:
-    """Return each candidate's mean ratio to warnsdorff-bt on `specs`, and warnsdorff-bt's mean."""
-    jobs = [(None, spec, settles) for spec in specs]
-    jobs += [(list(w), spec, settles) for w in population for spec in specs]
+            desc: str, settles: str = 'ties',
+            planner: str = 'warnsdorff-bt') -> Tuple[np.ndarray, float]:
+    """Return each candidate's mean ratio to `planner` on `specs`, and `planner`'s mean."""
+    jobs = [(None, spec, settles, planner) for spec in specs]
+    jobs += [(list(w), spec, settles, planner) for w in population for spec in specs]
     getters = fan.submit_all(moves_per_cell, jobs)
     values = np.array([get() for get in tqdm(getters, desc=desc, leave=False)])
     base, played = values[:len(specs)], values[len(specs):].reshape(len(population), len(specs))
@@ -149,11 +167,17 @@ def train_tie_rule(config: TieRuleConfig, runs: Path = Path('runs')) -> Path:
     state_path, log_path = run_dir / 'state.json', run_dir / 'generations.csv'
     if config.settles not in SETTLES:
         raise SystemExit(f'--settles {config.settles!r}: one of {SETTLES}')
+    if config.planner not in PLANNERS:
+        raise SystemExit(f'--planner {config.planner!r}: one of {PLANNERS}')
+    if config.planner != 'warnsdorff-bt' and config.settles != 'ties':
+        raise SystemExit(f'--planner {config.planner}: its rule settles ties only')
     onward = TIE_FEATURES.index('onward')
     searched = searched_features(config.features)
     searched[onward] |= config.settles == 'every-move'  # a weight of its own
     free = searched & np.array([name not in config.fixed.split(',') for name in TIE_FEATURES])
-    mean = load_rule(Path(config.start)).weights if config.start else warnsdorff_order()
+    mean = (load_rule(Path(config.start)).weights if config.start
+            else warnsdorff_tour_rule() if config.planner == 'known-tour-ties'
+            else warnsdorff_order())
     if config.settles == 'every-move' and mean[onward] == 0:
         mean[onward] = EVERY_MOVE_ONWARD
     spread, start = np.where(free, config.spread, 0.0), 0
@@ -164,6 +188,7 @@ def train_tie_rule(config: TieRuleConfig, runs: Path = Path('runs')) -> Path:
         mean, spread, start = np.array(state['mean']), np.array(state['spread']), state['next']
         print(f'resuming at generation {start}')
     validation = family_specs(config.families, 500, config.validation_games)
+    baseline = config.planner.replace('-', '_')  # the fitness baseline, in the log's names
     fan = FanOut(config.jobs, config.ray or None)
     try:
         for generation in tqdm(range(start, config.generations), desc='generations',
@@ -174,18 +199,20 @@ def train_tie_rule(config: TieRuleConfig, runs: Path = Path('runs')) -> Path:
                                    for _ in range(config.population - 1)]
             specs = family_specs(config.families, config.seed * 1000 + generation, config.games)
             scores, base = fitness(fan, population, specs, f'generation {generation}',
-                                   config.settles)
+                                   config.settles, config.planner)
             elite = np.argsort(scores, kind='stable')[:max(2, int(config.elite * len(population)))]
             chosen = np.array([population[i] for i in elite])
             mean = chosen.mean(axis=0)
             # Smoothed (Szita and Lőrincz's noisy CEM): the spread never collapses at once.
             spread = (0.7 * spread + 0.3 * chosen.std(axis=0) + 0.02) * free
-            held, _ = fitness(fan, [mean], validation, 'validation', config.settles)
+            held, _ = fitness(fan, [mean], validation, 'validation', config.settles,
+                              config.planner)
             save_rule(run_dir / f'rule-{generation}.json', mean,
                       {'trained_by': 'ccpp-train-ties', 'generation': generation,
-                       'validation_ratio_to_warnsdorff_bt': round(float(held[0]), 5)},
+                       'planner': config.planner,
+                       f'validation_ratio_to_{baseline}': round(float(held[0]), 5)},
                       config.settles)
-            row = {'generation': generation, 'warnsdorff_bt_moves_per_cell': round(base, 4),
+            row = {'generation': generation, f'{baseline}_moves_per_cell': round(base, 4),
                    'mean_ratio': round(float(scores[0]), 5),
                    'best_ratio': round(float(scores.min()), 5),
                    'new_mean_validation_ratio': round(float(held[0]), 5),

@@ -8,6 +8,7 @@ import numpy as np
 from ccpp_learning.tie_cem import (EVERY_MOVE_ONWARD, family_specs, main, moves_per_cell, noise,
                                    searched_features)
 from ccpp_planner.policies.tie_rule import load_rule, save_rule, TIE_FEATURES, warnsdorff_order
+from ccpp_planner.policies.tour import warnsdorff_tour_rule
 
 
 def test_every_generation_plays_fresh_maps_of_every_family_and_validation_is_fixed():
@@ -56,8 +57,27 @@ def test_a_run_of_every_move_starts_from_a_given_rule_and_exports_a_rule_of_ever
 def test_only_the_searched_features_draw_so_a_run_of_the_first_rule_replays_exactly():
     first = searched_features('first')
     assert first.sum() == 17 and not first[TIE_FEATURES.index('left_behind')]
-    assert searched_features('all').all()
+    every = searched_features('all')  # all but tour_first, which warnsdorff-bt's ties lack
+    assert every.sum() == len(TIE_FEATURES) - 1 and not every[TIE_FEATURES.index('tour_first')]
     assert searched_features('first,left_behind').sum() == 18
     draw = noise(np.random.default_rng([5, 0]), first)
     assert np.array_equal(draw[first], np.random.default_rng([5, 0]).standard_normal(17))
     assert np.all(draw[~first] == 0)
+
+
+def test_a_run_for_known_tour_ties_starts_from_its_moves_and_scores_against_it(tmp_path):
+    spec = family_specs('rooms:12', 6000, 1)[0]
+    assert moves_per_cell(warnsdorff_tour_rule(), spec, planner='known-tour-ties') == (
+        moves_per_cell(None, spec, planner='known-tour-ties'))
+    assert main(['--run-name', 'tour', '--population', '2', '--games', '1',
+                 '--validation-games', '1', '--families', 'rooms:12', '--generations', '1',
+                 '--planner', 'known-tour-ties', '--features', 'onward,tour_first,cut_off',
+                 '--runs', str(tmp_path)]) == 0
+    with open(tmp_path / 'tour' / 'generations.csv') as stream:
+        (row,) = list(csv.DictReader(stream))
+    assert float(row['known_tour_ties_moves_per_cell']) > 1.0
+    about = json.loads((tmp_path / 'tour' / 'rule.json').read_text())
+    assert about['planner'] == 'known-tour-ties' and 'validation_ratio_to_known_tour_ties' in about
+    weights = load_rule(tmp_path / 'tour' / 'rule.json').weights
+    searched = [TIE_FEATURES.index(name) for name in ('onward', 'tour_first', 'cut_off')]
+    assert np.all(np.delete(weights, searched) == 0)

@@ -11,7 +11,9 @@ from ccpp_planner.game.grid import neighbour
 from ccpp_planner.game.maps import Episode, garden_episodes, parse_map_spec, thesis_episodes
 from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import CLASSICAL_POLICIES, make_policy
-from ccpp_planner.policies.tour import KnownTourPlanner, one_decision_late, tied_first_cities
+from ccpp_planner.policies.tie_rule import TIE_FEATURES
+from ccpp_planner.policies.tour import (KnownTourPlanner, one_decision_late, tied_first_cities,
+                                        warnsdorff_tour_rule)
 from ccpp_planner.runtime.plan_worker import start_plan_worker
 
 
@@ -187,6 +189,35 @@ def test_known_tour_ties_steps_first_onto_the_tied_cell_with_fewer_onward_cells(
     assert tied.act(known, (0, 0), 100) == 1 and tied.route == [(1, 0)], 'down'
 
 
+def test_a_learned_tour_rule_starts_from_known_tour_ties_own_moves():
+    # ccpp-train-ties --planner known-tour-ties searches from these weights: they must play
+    # known-tour-ties' game move for move, or the search's first mean is not the baseline.
+    episode = next(iter(parse_map_spec('indoor:1:5:32')))
+    ties = play_episode(make_policy('known-tour-ties'), episode)
+    learned = play_episode(KnownTourPlanner(ties='learned', weights=warnsdorff_tour_rule()),
+                           episode)
+    assert learned.complete and learned.path == ties.path
+
+
+def test_a_learned_tour_rule_weighs_the_tied_moves_features():
+    # The 2 x 2 block of the test above: right (0, 1) borders an unknown cell, down (1, 0) does
+    # not. Warnsdorff's rule goes down; a rule that prefers unknown cells ahead goes right.
+    known = np.full((3, 3), 2, dtype=np.uint8)
+    known[0:2, 0:2] = 1
+    known[0, 0] = 3
+    known[0, 2] = 0
+    weights = np.zeros(len(TIE_FEATURES))
+    weights[TIE_FEATURES.index('unknown_ray')] = 10.0
+    policy = KnownTourPlanner(late=False, ties='learned', weights=weights)
+    policy.reset(known, (0, 0), 100)
+    assert policy.act(known, (0, 0), 100) == 3, 'right'
+    start = KnownTourPlanner(late=False, ties='learned', weights=warnsdorff_tour_rule())
+    start.reset(known, (0, 0), 100)
+    assert start.act(known, (0, 0), 100) == 1, 'down, as known-tour-ties'
+    with pytest.raises(ValueError, match='known-tour tie weights'):
+        KnownTourPlanner(ties='learned', weights=[1.0, 2.0])
+
+
 def test_known_tour_plays_the_same_path_every_time():
     # Its solver is capped by trials, not by time: the benchmark's games repeat on any machine.
     episode = next(iter(parse_map_spec('rooms:1:6:20')))
@@ -213,8 +244,10 @@ def test_known_tour_holds_its_target_while_the_route_there_stays_open():
     assert policy.route[-1] == (0, 3)
 
 
-@pytest.mark.parametrize('option', [{'horizon': 0}, {'trials': 0}, {'ties': 'rollout'}])
-def test_known_tour_refuses_a_horizon_or_trials_below_one_or_an_unknown_tie_rule(option):
+@pytest.mark.parametrize('option', [{'horizon': 0}, {'trials': 0}, {'ties': 'rollout'},
+                                    {'ties': 'learned'}])
+def test_known_tour_refuses_a_horizon_or_trials_below_one_or_an_unknown_or_empty_tie_rule(
+        option):
     with pytest.raises(ValueError, match='known-tour'):
         make_policy('known-tour', **option)
 

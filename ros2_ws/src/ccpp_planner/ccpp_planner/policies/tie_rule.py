@@ -53,6 +53,7 @@ TIE_FEATURES = (
     'passage',         # the move's cell is open along one axis only: a one-cell passage
     'onward',          # the move's cell's onward cells (Warnsdorff's degree; equal among ties)
     'left_behind',     # share of the unvisited cells near the robot that the move steps away from
+    'tour_first',      # the move begins the tour's own plan (known-tour's ties only; else 0)
 )
 # Weights that rank left, straight, right, back: warnsdorff-bt's own order.
 TURN_ORDER = {'turn_straight': -1.0, 'turn_right': -2.0, 'turn_back': -3.0}

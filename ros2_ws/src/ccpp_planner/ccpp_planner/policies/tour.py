@@ -34,26 +34,36 @@ that a 2-opt or or-opt change of the planned order brings to the front at no ext
 is not among those of them with the fewest onward cells, the planner takes the first of those
 instead, and plans again from there: like warnsdorff-bt, it covers the cell that would otherwise
 become a dead end first.
+
+`ties='learned'` settles the same ties by a weighted sum of tie_rule.TIE_FEATURES, with
+`tour_first` marking the plan's own move; `ccpp-train-ties --planner known-tour-ties` searches
+its weights on whole games, starting from known-tour-ties' own moves (`warnsdorff_tour_rule`).
+A study tool, not a registered planner: the rule it found was level with known-tour-ties on
+the tuning floors (docs/benchmark.md, "Tried: a learned rule for the tour's ties").
 """
 
 from collections import deque
 from concurrent.futures import Executor, Future
-from typing import Dict, List, NamedTuple, Optional
+from pathlib import Path
+from typing import Dict, List, NamedTuple, Optional, Sequence
 
 import numpy as np
 from scipy.sparse.csgraph import shortest_path
 
-from ccpp_planner.game.grid import ACTION_STEPS, Cell, FREE, neighbour, VISITED
+from ccpp_planner.game.grid import ACTION_STEPS, Cell, FREE, neighbour, UP, VISITED
 from ccpp_planner.game.search import action_towards, route_still_valid
 from ccpp_planner.game.tsp import grid_graph, solve_open_path
 from ccpp_planner.policies.base import Policy
-from ccpp_planner.policies.classical import fewest_onward_moves
+from ccpp_planner.policies.classical import fewest_onward_moves, is_unvisited_free
+from ccpp_planner.policies.tie_rule import load_rule, TIE_FEATURES, tie_features
 
 STEPS = [tuple(step) for step in ACTION_STEPS.tolist()]
 PLAN_TIMEOUT = 5.0
 "Seconds a decision waits for the worker's plan before it makes the plan itself."
-TIE_RULES = ('plan', 'warnsdorff')
-"How a planner settles its tour's ties: LKH's own first city, or Warnsdorff's rule among them."
+TIE_RULES = ('plan', 'warnsdorff', 'learned')
+("How a planner settles its tour's ties: LKH's own first city, Warnsdorff's rule among them, or "
+ 'a learned rule (a weighted sum of tie_rule.TIE_FEATURES).')
+TOUR_FIRST = TIE_FEATURES.index('tour_first')
 
 
 class TourPlan(NamedTuple):
@@ -106,7 +116,8 @@ class KnownTourPlanner(Policy):
     """Drive to the first cell of an open tour through the `horizon` nearest unvisited cells."""
 
     def __init__(self, seed: int = 0, horizon: int = 160, trials: int = 5,
-                 late: bool = True, ties: str = 'plan') -> None:
+                 late: bool = True, ties: str = 'plan', rule: Optional[Path] = None,
+                 weights: Optional[Sequence[float]] = None) -> None:
         if ties not in TIE_RULES:
             raise ValueError(f'known-tour ties must be one of {", ".join(TIE_RULES)}, '
                              f'not {ties!r}')
@@ -121,6 +132,20 @@ class KnownTourPlanner(Policy):
         self.horizon, self.trials, self.seed = horizon, trials, seed + 1  # LKH's seed is >= 1
         self.late = late
         self.ties = ties
+        self.weights: Optional[np.ndarray] = None
+        if ties == 'learned':
+            if weights is not None:
+                self.weights = np.asarray(weights, dtype=float)
+            elif rule is not None:
+                self.weights = load_rule(Path(rule)).weights
+            else:
+                raise ValueError("known-tour ties learned: give the rule's weights or its file")
+            if self.weights.shape != (len(TIE_FEATURES),):
+                raise ValueError(f'known-tour tie weights: {len(TIE_FEATURES)} expected, '
+                                 f'not {self.weights.shape}')
+        self.left_behind_too = bool(self.weights is not None
+                                    and self.weights[TIE_FEATURES.index('left_behind')])
+        self.heading = UP  # the robot's last move: the turn features of a learned rule
         self.route: List[Cell] = []
         self.previous: Optional[np.ndarray] = None  # late: the known map of the last decision
         self.ahead: Optional[Ahead] = None
@@ -135,9 +160,11 @@ class KnownTourPlanner(Policy):
 
     def reset(self, known, robot, budget_left):
         self.route, self.previous, self.ahead = [], None, None
+        self.heading = UP
 
     def moved(self, action):
         self.route, self.ahead = [], None
+        self.heading = action
 
     def act(self, known, robot, budget_left):
         if not self.late:
@@ -154,14 +181,37 @@ class KnownTourPlanner(Policy):
         if not self.route:
             return 0
         move = action_towards(robot, self.route[0])
-        if self.ties == 'warnsdorff' and plan.tied:
+        if self.ties != 'plan' and plan.tied:
             tied = sorted({move} | {action_towards(robot, cell) for cell in plan.tied})
-            rule = fewest_onward_moves(known, robot, tied)
-            if rule and move not in rule:
+            settled = self.settle(known, robot, move, tied)
+            if settled != move:
                 # The rule's move, then a fresh plan from the cell it reaches.
-                move = rule[0]
+                move = settled
                 self.route = [neighbour(robot, move)]
+        self.heading = move
         return move
+
+    def settle(self, known: np.ndarray, robot: Cell, move: int, tied: List[int]) -> int:
+        """Return the move among the tour's `tied` first moves that the tie rule takes.
+
+        Either rule chooses among the tied moves onto unvisited neighbours only, and keeps the
+        plan's `move` where none is left. Warnsdorff's rule keeps `move` if it is among those
+        with the fewest onward cells, else takes the first of them. A learned rule takes the
+        highest weighted sum of their TIE_FEATURES (`tour_first` 1 for the plan's own move),
+        the first in `tied` on equal sums.
+        """
+        if self.weights is None:
+            rule = fewest_onward_moves(known, robot, tied)
+            return rule[0] if rule and move not in rule else move
+        moves = [action for action in tied if is_unvisited_free(known, neighbour(robot, action))]
+        if not moves or moves == [move]:
+            return move
+        scores = []
+        for action in moves:
+            values = tie_features(known, robot, action, self.heading, self.left_behind_too)
+            values[TOUR_FIRST] = float(action == move)
+            scores.append(float(values @ self.weights))
+        return moves[int(np.argmax(scores))]
 
     def heading_for(self, cell: Cell, worker: Optional[Executor] = None) -> None:
         """Begin the next decision's route, from `cell`, on the map of the decision just made."""
@@ -267,3 +317,15 @@ def tied_first_cities(distances: np.ndarray, order: List[int]) -> List[int]:
 def known_tour_ties(seed: int = 0, **options) -> KnownTourPlanner:
     """Return known-tour with its tour's ties settled by Warnsdorff's rule (`known-tour-ties`)."""
     return KnownTourPlanner(seed=seed, ties='warnsdorff', **options)
+
+
+def warnsdorff_tour_rule() -> np.ndarray:
+    """Return the learned-rule weights that play known-tour-ties' moves exactly.
+
+    Warnsdorff's degree outweighs everything (degrees are whole numbers, so a weight of -2
+    against the plan's 0.5), the plan's own move next, then the order of `tied`. The search of
+    a rule (ccpp-train-ties --planner known-tour-ties) starts here.
+    """
+    weights = np.zeros(len(TIE_FEATURES))
+    weights[TIE_FEATURES.index('onward')], weights[TOUR_FIRST] = -2.0, 0.5
+    return weights
