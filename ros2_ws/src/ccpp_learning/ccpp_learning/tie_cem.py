@@ -21,6 +21,11 @@ mean's fitness on fresh games. Each generation's mean is also scored on fixed va
 (seed 500 of every family); the run exports the generation with the best validation fitness
 as rule.json. The maps are drawn from seeds that neither the benchmark (7, 11) nor the studies'
 held-out seed (21) use. A run resumes after its last finished generation.
+
+`--planner known-tour-ties` searches a rule for the ties of known-tour's tour instead
+(`KnownTourPlanner(ties='learned')`), scored against known-tour-ties on the same games and
+started from its own moves; with `--families indoor:32,rooms:24` a generation takes about 5
+minutes on two cores (docs/benchmark.md, "Tried: a learned rule for the tour's ties").
 """
 
 import csv
