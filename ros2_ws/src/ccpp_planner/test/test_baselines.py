@@ -173,15 +173,21 @@ def test_a_tours_tied_first_cities_are_those_that_begin_an_equally_short_path():
     assert tied_first_cities(distances, [0, 1, 2, 3, 4]) == []
 
 
+def tied_block():
+    """Return a 3 x 3 known map: a 2 x 2 block of free cells, an unknown cell right of its top."""
+    known = np.full((3, 3), 2, dtype=np.uint8)   # obstacles
+    known[0:2, 0:2] = 1                          # free, unvisited
+    known[0, 0] = 3                              # the robot's cell, visited
+    known[0, 2] = 0                              # unknown
+    return known
+
+
 def test_known_tour_ties_steps_first_onto_the_tied_cell_with_fewer_onward_cells():
     # A 2 x 2 block of free cells, the robot in its top-left corner; the cell right of it also
     # borders an unknown cell. Right first and down first are tours of the same 3 steps, and LKH
     # plans right. Warnsdorff's rule takes the tied cell with fewer onward cells, down (1, 0),
     # and plans afresh from there.
-    known = np.full((3, 3), 2, dtype=np.uint8)   # obstacles
-    known[0:2, 0:2] = 1                          # free, unvisited
-    known[0, 0] = 3                              # the robot's cell, visited
-    known[0, 2] = 0                              # unknown
+    known = tied_block()
     plain, tied = make_policy('known-tour', late=False), make_policy('known-tour-ties', late=False)
     for policy in (plain, tied):
         policy.reset(known, (0, 0), 100)
@@ -202,10 +208,7 @@ def test_a_learned_tour_rule_starts_from_known_tour_ties_own_moves():
 def test_a_learned_tour_rule_weighs_the_tied_moves_features():
     # The 2 x 2 block of the test above: right (0, 1) borders an unknown cell, down (1, 0) does
     # not. Warnsdorff's rule goes down; a rule that prefers unknown cells ahead goes right.
-    known = np.full((3, 3), 2, dtype=np.uint8)
-    known[0:2, 0:2] = 1
-    known[0, 0] = 3
-    known[0, 2] = 0
+    known = tied_block()
     weights = np.zeros(len(TIE_FEATURES))
     weights[TIE_FEATURES.index('unknown_ray')] = 10.0
     policy = KnownTourPlanner(late=False, ties='learned', weights=weights)
