@@ -6,10 +6,11 @@ control rate and publishes the Twist it returns on cmd_vel; publishes the run's 
 path; serves start, pause and reset; saves the run atomically so that it can be resumed.
 """
 
+from collections import deque
 from dataclasses import replace
 import math
 from pathlib import Path
-from typing import Optional, Set, Tuple
+from typing import Deque, Optional, Set, Tuple
 
 from ccpp_msgs.msg import CoverageStatus
 from ccpp_msgs.srv import PauseCoverage, ResetCoverage, StartCoverage
@@ -44,6 +45,10 @@ KEEPOUT_VALUE = 99  # keep-out and not-lawn cells in coverage_map: outside, not 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 COMMANDS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+# Grids stamped after the newest odometry wait for it, as tf2's message filter holds a message
+# until its transform arrives: for odom_timeout at most (odometry that late stops the robot), and
+# no more than this many (at 15 Hz, 3 s of grids).
+HELD_GRIDS = 45
 
 
 def yaw_of(orientation) -> float:
@@ -135,6 +140,7 @@ class PlannerNode(ManagedNode):
     def deactivated(self) -> None:
         """Stop the robot (a zero Twist); nothing is processed until activated again."""
         self.publish_velocity(STOP)
+        self.held.clear()  # grids seen before the pause are not fused after it
         self.save()
 
     def cleaned_up(self) -> None:
@@ -172,6 +178,7 @@ class PlannerNode(ManagedNode):
                                    f'moves, {len(self.run.counters.path)} path cells; paused')
         self.run.keep_out(self.keepout_polygons)
         self.poses = PoseHistory(p.pose_history)
+        self.held: Deque[Tuple[float, bytes, str]] = deque()  # (stamp, grid, kind)
         # Grids are placed by TF (map_frame <- base_frame at the grid's stamp) where tf2_ros is
         # installed, else by the odometry history. tf2_ros has no PyPI wheel: the TF branch
         # runs on a ROS 2 install only.
@@ -260,6 +267,7 @@ class PlannerNode(ManagedNode):
         planar = Pose2D(pose.position.x, pose.position.y, yaw_of(pose.orientation))
         self.poses.add(stamp, planar)
         self.run.odometry(planar, self.now(), stamp)
+        self.release_held()
 
     def tf_pose(self, stamp: float) -> Optional[Pose2D]:
         """Return base_frame's planar pose in map_frame at `stamp` from TF, or None."""
@@ -290,35 +298,53 @@ class PlannerNode(ManagedNode):
         return grid
 
     def on_grid(self, raw: bytes) -> None:
-        placed = self.robot_grid(raw, 'grid')
-        if placed is not None:
-            cells, grid, pose = placed
-            self.run.perception(cells, grid.resolution, grid.origin[:2], pose, self.now())
+        self.place_grid(raw, 'grid')
 
     def on_lawn_grid(self, raw: bytes) -> None:
-        placed = self.robot_grid(raw, 'lawn grid')
-        if placed is not None:
-            cells, grid, pose = placed
-            self.run.lawn(cells, grid.resolution, grid.origin[:2], pose)
+        self.place_grid(raw, 'lawn grid')
 
-    def robot_grid(self, raw: bytes, kind: str) -> Optional[Tuple[np.ndarray, GridView, Pose2D]]:
-        """Return the cells, header and pose at its stamp of a valid base_frame grid, or None."""
+    def place_grid(self, raw: bytes, kind: str) -> None:
+        """Fuse a valid base_frame grid at the pose of its stamp; hold it if that is to come."""
         if not self.active:
-            return None
+            return
         # Raw bytes: the size is checked before any cell is copied (a huge grid costs nothing).
         grid = self.grid_cells(raw, kind, replace(self.input_limits,
                                                   base_frame=self.params.base_frame))
         if grid is None:
-            return None
+            return
         pose = self.tf_pose(grid.stamp)
         if pose is None:
             pose = self.poses.at(grid.stamp)
+        if pose is None and self.poses.ahead(grid.stamp):
+            return self.hold(grid.stamp, raw, kind)
         if pose is None:
-            self.reject(Problem(f'{kind}: no odometry at its stamp',
-                                'no valid odometry within 0.2 s of the grid stamp'))
-            return None
+            return self.reject(Problem(
+                f'{kind}: no odometry at its stamp',
+                f'no odometry on both sides of the grid stamp within {self.poses.gap} s'))
         cells = np.frombuffer(grid.data, dtype=np.int8).reshape(grid.height, grid.width)
-        return cells, grid, pose
+        if kind == 'grid':
+            self.run.perception(cells, grid.resolution, grid.origin[:2], pose, self.now())
+        else:
+            self.run.lawn(cells, grid.resolution, grid.origin[:2], pose)
+
+    def hold(self, stamp: float, raw: bytes, kind: str) -> None:
+        """Keep a grid stamped after the newest odometry until odometry reaches its stamp."""
+        self.held.append((stamp, raw, kind))
+        expired = self.now() - self.params.odom_timeout
+        while self.held and (len(self.held) > HELD_GRIDS or self.held[0][0] < expired):
+            _, _, oldest_kind = self.held.popleft()
+            self.reject(Problem(f'{oldest_kind}: no odometry at its stamp',
+                                'odometry has not reached its stamp within odom_timeout '
+                                f'({self.params.odom_timeout} s)'))
+
+    def release_held(self) -> None:
+        """Place the held grids that odometry now reaches, oldest first."""
+        if not self.held or self.poses.ahead(self.held[0][0]):
+            return
+        ready = [entry for entry in self.held if not self.poses.ahead(entry[0])]
+        self.held = deque(entry for entry in self.held if self.poses.ahead(entry[0]))
+        for _, raw, kind in ready:
+            self.place_grid(raw, kind)
 
     def map_frame_grid(self, raw: bytes, kind: str) -> Optional[Tuple[np.ndarray, GridView]]:
         """Return the cells and header of a valid latched grid in map_frame, or None.

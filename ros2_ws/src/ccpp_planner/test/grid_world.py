@@ -4,7 +4,9 @@
 robot-centred perception grid (base_link, 0.1 m cells) of a known cell world, as the perception
 node would. With `lag` > 0 both reach the node that long after they were measured: stamped then,
 and showing the robot where it was then, as from a slow link or a sensor pipeline that falls
-behind. Plain rclpy publishers and subscriptions on the test's own context.
+behind. `odometry_lag`, when set, delays odometry alone (an odometry filter slower than the
+camera pipeline): a grid then arrives before the odometry of its stamp. Plain rclpy publishers
+and subscriptions on the test's own context.
 """
 
 import math
@@ -41,6 +43,8 @@ class GridWorld:
         self.sensor_cells = int(round(2 * sensor_range / 0.1))
         self.cells_entered = set()
         self.lag = 0.0
+        self.odometry_lag = None  # None: odometry lags as the grids do
+        self.odometry_sent = -math.inf  # the stamp of the last odometry published
         self.measured = []  # (stamp in s, stamp message, x, y, yaw), newest last
 
     def robot_cell(self):
@@ -55,15 +59,19 @@ class GridWorld:
         self.cells_entered.add(self.robot_cell())
 
     def publish(self) -> None:
-        """Publish odometry and a perception grid at the pose measured `lag` seconds ago."""
+        """Publish odometry and a perception grid at the poses measured their lags ago.
+
+        Every measurement's odometry is published, in order (an odometry stream that lags but
+        drops nothing); a grid for the newest due measurement only (a camera pipeline that falls
+        behind skips frames).
+        """
         now = self.node.get_clock().now()
         self.measured.append((now.nanoseconds * 1e-9, now.to_msg(), self.x, self.y, self.yaw))
-        due = [m for m in self.measured if m[0] <= self.measured[-1][0] - self.lag]
-        if not due:
-            return
-        self.measured = self.measured[len(due) - 1:]
-        _, stamp, x, y, yaw = due[-1]
-        if self.publishing_odometry:
+        newest = self.measured[-1][0]
+        odometry_lag = self.lag if self.odometry_lag is None else self.odometry_lag
+        odometry_due = [m for m in self.measured
+                        if self.odometry_sent < m[0] <= newest - odometry_lag]
+        for _, stamp, x, y, yaw in odometry_due if self.publishing_odometry else ():
             odometry = Odometry()
             odometry.header.stamp, odometry.header.frame_id = stamp, 'odom'
             odometry.child_frame_id = 'base_link'
@@ -71,8 +79,15 @@ class GridWorld:
             odometry.pose.pose.orientation.z = math.sin(yaw / 2)
             odometry.pose.pose.orientation.w = math.cos(yaw / 2)
             self.odom_publisher.publish(odometry)
-        if self.publishing_grids:
+        if odometry_due:
+            self.odometry_sent = odometry_due[-1][0]
+        grid_due = [m for m in self.measured if m[0] <= newest - self.lag]
+        if self.publishing_grids and grid_due:
+            _, stamp, x, y, yaw = grid_due[-1]
             self.grid_publisher.publish(self.sensor_grid(stamp, x, y, yaw))
+        # Keep the newest grid measurement due and every odometry measurement not yet sent.
+        self.measured = [m for m in self.measured if m[0] > self.odometry_sent
+                         or (grid_due and m[0] >= grid_due[-1][0])]
 
     def sensor_grid(self, stamp, x=None, y=None, yaw=None) -> OccupancyGrid:
         """Return the perception grid seen from (x, y, yaw), the current pose by default."""

@@ -345,6 +345,33 @@ def test_odometry_that_lags_holds_the_robot_still_and_fresh_odometry_drives_it_o
     assert world.robot_cell() != (0, 0)
 
 
+def no_free_cell_is_a_known_obstacle(node, obstacles):
+    def check():
+        false = (node.run.map.states == OBSTACLE) & ~obstacles
+        assert not false.any(), f'free cells taken for obstacles: {np.argwhere(false).tolist()}'
+    return check
+
+
+@pytest.mark.slow
+def test_a_grid_that_arrives_before_the_odometry_of_its_stamp_is_placed_where_it_was_seen(ros):
+    # The odometry filter lags the camera pipeline: each grid arrives 60 ms before the pose it
+    # was seen from, while the robot turns at up to 6 rad/s. Placed at the last pose received,
+    # a turning robot's grid smears obstacles into free cells. The node holds the grid until
+    # odometry reaches its stamp and places it at the pose interpolated there.
+    obstacles = np.zeros((6, 6), dtype=bool)
+    obstacles[2, 2:4] = True
+    obstacles[4, 0] = True
+    world = GridWorld(ros, obstacles, start=(0, 0))
+    world.odometry_lag = 0.06  # younger than odom_hold_age (0.08 s): the robot still drives
+    node = planner(ros, autostart=True, policy='warnsdorff-bt')
+    assert run(ros, world, node, until=lambda: node.run.state == RunState.DONE,
+               check=no_free_cell_is_a_known_obstacle(node, obstacles), limit=90.0), \
+        node.run.reason
+    counts = node.run.map.counts(node.run.robot)
+    assert node.run.reason == 'complete'
+    assert counts['covered_cells'] == 33 == counts['reachable_known_cells']
+
+
 def test_stale_perception_stops_the_robot(ros):
     world = GridWorld(ros, np.zeros((6, 6), dtype=bool), start=(0, 0))
     node = planner(ros, autostart=True)
