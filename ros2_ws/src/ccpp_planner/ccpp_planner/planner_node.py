@@ -316,7 +316,15 @@ class PlannerNode(ManagedNode):
         if pose is None:
             pose = self.poses.at(grid.stamp)
         if pose is None and self.poses.ahead(grid.stamp):
-            return self.hold(grid.stamp, raw, kind)
+            newest, wait = self.poses.newest, self.params.odom_timeout
+            if newest is None or grid.stamp - newest <= wait:
+                return self.hold(grid.stamp, raw, kind)
+            # Odometry that far behind stops the robot anyway; held, such grids (a clock ahead)
+            # would push the good ones out of the queue.
+            return self.reject(Problem(
+                f'{kind}: no odometry at its stamp',
+                f'stamped {grid.stamp - newest:.2f} s after the newest odometry (more than '
+                f'odom_timeout, {wait} s)'))
         if pose is None:
             return self.reject(Problem(
                 f'{kind}: no odometry at its stamp',

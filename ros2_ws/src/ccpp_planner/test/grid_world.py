@@ -72,13 +72,7 @@ class GridWorld:
         odometry_due = [m for m in self.measured
                         if self.odometry_sent < m[0] <= newest - odometry_lag]
         for _, stamp, x, y, yaw in odometry_due if self.publishing_odometry else ():
-            odometry = Odometry()
-            odometry.header.stamp, odometry.header.frame_id = stamp, 'odom'
-            odometry.child_frame_id = 'base_link'
-            odometry.pose.pose.position.x, odometry.pose.pose.position.y = x, y
-            odometry.pose.pose.orientation.z = math.sin(yaw / 2)
-            odometry.pose.pose.orientation.w = math.cos(yaw / 2)
-            self.odom_publisher.publish(odometry)
+            self.odom_publisher.publish(self.odometry(stamp, x, y, yaw))
         if odometry_due:
             self.odometry_sent = odometry_due[-1][0]
         grid_due = [m for m in self.measured if m[0] <= newest - self.lag]
@@ -88,6 +82,19 @@ class GridWorld:
         # Keep the newest grid measurement due and every odometry measurement not yet sent.
         self.measured = [m for m in self.measured if m[0] > self.odometry_sent
                          or (grid_due and m[0] >= grid_due[-1][0])]
+
+    def odometry(self, stamp, x=None, y=None, yaw=None) -> Odometry:
+        """Return the odometry of (x, y, yaw), the current pose by default, stamped `stamp`."""
+        x = self.x if x is None else x
+        y = self.y if y is None else y
+        yaw = self.yaw if yaw is None else yaw
+        odometry = Odometry()
+        odometry.header.stamp, odometry.header.frame_id = stamp, 'odom'
+        odometry.child_frame_id = 'base_link'
+        odometry.pose.pose.position.x, odometry.pose.pose.position.y = x, y
+        odometry.pose.pose.orientation.z = math.sin(yaw / 2)
+        odometry.pose.pose.orientation.w = math.cos(yaw / 2)
+        return odometry
 
     def sensor_grid(self, stamp, x=None, y=None, yaw=None) -> OccupancyGrid:
         """Return the perception grid seen from (x, y, yaw), the current pose by default."""

@@ -345,6 +345,37 @@ def test_odometry_that_lags_holds_the_robot_still_and_fresh_odometry_drives_it_o
     assert world.robot_cell() != (0, 0)
 
 
+def test_a_grid_waits_for_the_odometry_of_its_stamp_and_one_stamped_far_ahead_is_dropped(ros):
+    # Odometry stops at stamp t (the robot is still). Two grids stamped t + 50 ms are held, not
+    # fused at the pose of t; odometry at t + 100 ms fuses them, at the pose interpolated at their
+    # stamp. A grid stamped 3 s after the newest odometry (more than odom_timeout) is dropped at
+    # once, named: held, a clock that runs ahead would push the good grids out of the queue.
+    obstacles = np.zeros((6, 6), dtype=bool)
+    obstacles[0, 2] = True  # in view of the start cell (0, 0), 1 m ahead
+    world = GridWorld(ros, obstacles, start=(0, 0))
+    node = planner(ros, odom_timeout=2.0, max_stamp_skew=5.0)  # active, not covering
+    assert run(ros, world, node, until=lambda: node.poses.newest is not None, limit=5.0)
+    world.publishing_odometry = world.publishing_grids = False
+    ros.spin_for(0.2)
+    node.run.map.clear(keep_obstacles=False)
+    newest = node.poses.newest
+
+    def stamp(offset):
+        return (Time(nanoseconds=int(newest * 1e9)) + Duration(seconds=offset)).to_msg()
+    grids = world.node.create_publisher(OccupancyGrid, 'perception/occupancy_grid', 10)
+    for _ in range(2):  # seen twice: mark_after is 2
+        grids.publish(world.sensor_grid(stamp(0.05)))
+        assert ros.spin_until(lambda: len(node.held) == _ + 1, 2.0)
+    grids.publish(world.sensor_grid(stamp(3.0)))
+    assert ros.spin_until(lambda: node.rejections.counts.get(
+        'grid: no odometry at its stamp') == 1, 2.0)
+    assert len(node.held) == 2 and (node.run.map.states != OBSTACLE).all()
+    world.odom_publisher.publish(world.odometry(stamp(0.1)))
+    assert ros.spin_until(lambda: not node.held, 2.0)
+    assert node.run.map.states[0, 2] == OBSTACLE
+    assert node.rejections.counts == {'grid: no odometry at its stamp': 1}
+
+
 def no_free_cell_is_a_known_obstacle(node, obstacles):
     def check():
         false = (node.run.map.states == OBSTACLE) & ~obstacles
