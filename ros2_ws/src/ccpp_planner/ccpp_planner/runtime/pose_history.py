@@ -9,10 +9,10 @@ tf2's message filter does, rather than extrapolate.
 """
 
 from bisect import bisect_left, insort
-import math
 from typing import List, Optional, Tuple
 
 from ccpp_planner.runtime.coverage_map import Pose2D
+from ccpp_planner.runtime.motion import wrap_angle
 
 
 class PoseHistory:
@@ -62,7 +62,7 @@ class PoseHistory:
         if after_stamp - before_stamp > self.gap:
             return None
         share = (stamp - before_stamp) / (after_stamp - before_stamp)
-        turn = math.remainder(after.yaw - before.yaw, math.tau)
+        turn = wrap_angle(after.yaw - before.yaw)
         return Pose2D(before.x + share * (after.x - before.x),
                       before.y + share * (after.y - before.y),
-                      math.remainder(before.yaw + share * turn, math.tau))
+                      wrap_angle(before.yaw + share * turn))
