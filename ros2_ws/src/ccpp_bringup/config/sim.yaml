@@ -101,7 +101,7 @@
     enable_stamped_cmd_vel: false  # publish geometry_msgs/TwistStamped (frame base_frame) instead of Twist: nav2's name and its Jazzy default; ros2_control's diff_drive_controller on Jazzy takes TwistStamped, so set it true there
     control_rate: 20.0  # Twist rate while covering (Hz)
     status_rate: 2.0  # CoverageStatus, map and path rate (Hz)
-    odom_timeout: 0.5  # odometry measured longer ago than this (by its stamp) stops the robot (s)
+    odom_timeout: 0.5  # odometry measured longer ago than this (by its stamp) stops the robot, and a grid is placed by odometry no further apart than this around its stamp (s)
     odom_hold_age: 0.25  # a pose measured longer ago than this (by its stamp) is not steered on: the move holds still until a fresher one arrives (s); above the odometry period plus its latency
     perception_timeout: 1.0  # a perception grid older than this stops the robot (s)
     pose_history: 5.0  # odometry kept to place grids at their stamp (s)

@@ -95,7 +95,8 @@ class PlannerParameters:
     status_rate: float = parameter(2.0, 'CoverageStatus, map and path rate (Hz)', 0.1, 50.0,
                                    read_only=True)
     odom_timeout: float = parameter(0.5, 'odometry measured longer ago than this (by its stamp) '
-                                    'stops the robot (s)', 0.01, 60.0)
+                                    'stops the robot, and a grid is placed by odometry no '
+                                    'further apart than this around its stamp (s)', 0.01, 60.0)
     odom_hold_age: float = parameter(0.25, 'a pose measured longer ago than this (by its stamp) '
                                      'is not steered on: the move holds still until a fresher '
                                      'one arrives (s); above the odometry period plus its '

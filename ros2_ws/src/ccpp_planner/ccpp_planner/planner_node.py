@@ -177,7 +177,11 @@ class PlannerNode(ManagedNode):
             self.get_logger().info(f'resumed {p.state_file}: {self.run.counters.moves_made} '
                                    f'moves, {len(self.run.counters.path)} path cells; paused')
         self.run.keep_out(self.keepout_polygons)
-        self.poses = PoseHistory(p.pose_history)
+        # A pose is interpolated across any gap in odometry up to odom_timeout: odometry at
+        # 2-5 Hz (some filters, a slow wheel driver) drives the robot, so its grids are placed
+        # too. tf2's buffer interpolates across any gap; odometry that stopped for longer
+        # than odom_timeout stopped the robot, and where it was in between is not known.
+        self.poses = PoseHistory(p.pose_history, gap=p.odom_timeout)
         self.held: Deque[Tuple[float, bytes, str]] = deque()  # (stamp, grid, kind)
         # Grids are placed by TF (map_frame <- base_frame at the grid's stamp) where tf2_ros is
         # installed, else by the odometry history. tf2_ros has no PyPI wheel: the TF branch
@@ -242,7 +246,7 @@ class PlannerNode(ManagedNode):
         self.run.map.mark_after = params.mark_after
         self.run.map.obstacle_range = params.obstacle_range
         self.input_limits = input_limits(params)
-        self.poses.span = params.pose_history
+        self.poses.span, self.poses.gap = params.pose_history, params.odom_timeout
         if 'budget' in changed:
             self.run.counters.budget = params.budget
         self.get_logger().info(f'parameters changed: {", ".join(sorted(changed))}')
@@ -328,7 +332,8 @@ class PlannerNode(ManagedNode):
         if pose is None:
             return self.reject(Problem(
                 f'{kind}: no odometry at its stamp',
-                f'no odometry on both sides of the grid stamp within {self.poses.gap} s'))
+                'no odometry on both sides of the grid stamp within odom_timeout '
+                f'({self.poses.gap} s)'))
         cells = np.frombuffer(grid.data, dtype=np.int8).reshape(grid.height, grid.width)
         if kind == 'grid':
             self.run.perception(cells, grid.resolution, grid.origin[:2], pose, self.now())

@@ -376,6 +376,37 @@ def test_a_grid_waits_for_the_odometry_of_its_stamp_and_one_stamped_far_ahead_is
     assert node.rejections.counts == {'grid: no odometry at its stamp': 1}
 
 
+@pytest.mark.parametrize('odom_timeout, placed', [(0.5, True), (0.3, False)])
+def test_slow_odometry_places_grids_across_its_gaps_up_to_odom_timeout(ros, odom_timeout, placed):
+    # Odometry at about 3 Hz: poses 0.35 s apart, two grids stamped in between. Within
+    # odom_timeout the grids are placed at the pose interpolated there; across a longer gap
+    # where the robot was is not known, and each grid is dropped, named.
+    obstacles = np.zeros((6, 6), dtype=bool)
+    obstacles[0, 2] = True  # in view of the start cell (0, 0), 1 m ahead
+    world = GridWorld(ros, obstacles, start=(0, 0))
+    node = planner(ros, odom_timeout=odom_timeout, max_stamp_skew=5.0)  # active, not covering
+    assert run(ros, world, node, until=lambda: node.poses.newest is not None, limit=5.0)
+    world.publishing_odometry = world.publishing_grids = False
+    ros.spin_for(0.2)
+    node.run.map.clear(keep_obstacles=False)
+    newest = node.poses.newest
+
+    def stamp(offset):
+        return (Time(nanoseconds=int(newest * 1e9)) + Duration(seconds=offset)).to_msg()
+    grids = world.node.create_publisher(OccupancyGrid, 'perception/occupancy_grid', 10)
+    world.odom_publisher.publish(world.odometry(stamp(0.35)))
+    assert ros.spin_until(lambda: node.poses.newest > newest, 2.0)
+    for _ in range(2):  # seen twice: mark_after is 2
+        grids.publish(world.sensor_grid(stamp(0.15 + 0.05 * _)))
+    dropped = 'grid: no odometry at its stamp'
+    if placed:
+        assert ros.spin_until(lambda: node.run.map.states[0, 2] == OBSTACLE, 2.0)
+        assert dropped not in node.rejections.counts
+    else:
+        assert ros.spin_until(lambda: node.rejections.counts.get(dropped) == 2, 2.0)
+        assert (node.run.map.states != OBSTACLE).all()
+
+
 def no_free_cell_is_a_known_obstacle(node, obstacles):
     def check():
         false = (node.run.map.states == OBSTACLE) & ~obstacles

@@ -19,7 +19,8 @@ class PoseHistory:
     """The poses of the last `span` seconds of odometry stamps.
 
     `gap`: the longest time between two poses that a pose is interpolated across (odometry that
-    stopped for longer than that leaves the time in between unknown).
+    stopped for longer than that leaves the time in between unknown). planner_node passes its
+    `odom_timeout`.
     """
 
     def __init__(self, span: float, gap: float = 0.2) -> None:
