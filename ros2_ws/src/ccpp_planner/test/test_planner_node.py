@@ -345,15 +345,17 @@ def test_odometry_that_lags_holds_the_robot_still_and_fresh_odometry_drives_it_o
     assert world.robot_cell() != (0, 0)
 
 
-def test_a_grid_waits_for_the_odometry_of_its_stamp_and_one_stamped_far_ahead_is_dropped(ros):
-    # Odometry stops at stamp t (the robot is still). Two grids stamped t + 50 ms are held, not
-    # fused at the pose of t; odometry at t + 100 ms fuses them, at the pose interpolated at their
-    # stamp. A grid stamped 3 s after the newest odometry (more than odom_timeout) is dropped at
-    # once, named: held, a clock that runs ahead would push the good grids out of the queue.
+def still_robot_with_a_grid_publisher(ros, odom_timeout):
+    """Return (world, node, stamp, grids): a still robot, odometry and grids stopped.
+
+    The robot is at (0, 0) with an obstacle 1 m ahead; the world stops publishing once the node
+    has a pose, and the node's map is cleared. `stamp(offset)` is the newest odometry stamp plus
+    `offset` seconds; `grids` publishes perception grids.
+    """
     obstacles = np.zeros((6, 6), dtype=bool)
     obstacles[0, 2] = True  # in view of the start cell (0, 0), 1 m ahead
     world = GridWorld(ros, obstacles, start=(0, 0))
-    node = planner(ros, odom_timeout=2.0, max_stamp_skew=5.0)  # active, not covering
+    node = planner(ros, odom_timeout=odom_timeout, max_stamp_skew=5.0)  # active, not covering
     assert run(ros, world, node, until=lambda: node.poses.newest is not None, limit=5.0)
     world.publishing_odometry = world.publishing_grids = False
     ros.spin_for(0.2)
@@ -363,6 +365,15 @@ def test_a_grid_waits_for_the_odometry_of_its_stamp_and_one_stamped_far_ahead_is
     def stamp(offset):
         return (Time(nanoseconds=int(newest * 1e9)) + Duration(seconds=offset)).to_msg()
     grids = world.node.create_publisher(OccupancyGrid, 'perception/occupancy_grid', 10)
+    return world, node, stamp, grids
+
+
+def test_a_grid_waits_for_the_odometry_of_its_stamp_and_one_stamped_far_ahead_is_dropped(ros):
+    # Odometry stops at stamp t (the robot is still). Two grids stamped t + 50 ms are held, not
+    # fused at the pose of t; odometry at t + 100 ms fuses them, at the pose interpolated at their
+    # stamp. A grid stamped 3 s after the newest odometry (more than odom_timeout) is dropped at
+    # once, named: held, a clock that runs ahead would push the good grids out of the queue.
+    world, node, stamp, grids = still_robot_with_a_grid_publisher(ros, odom_timeout=2.0)
     for _ in range(2):  # seen twice: mark_after is 2
         grids.publish(world.sensor_grid(stamp(0.05)))
         assert ros.spin_until(lambda: len(node.held) == _ + 1, 2.0)
@@ -381,19 +392,8 @@ def test_slow_odometry_places_grids_across_its_gaps_up_to_odom_timeout(ros, odom
     # Odometry at about 3 Hz: poses 0.35 s apart, two grids stamped in between. Within
     # odom_timeout the grids are placed at the pose interpolated there; across a longer gap
     # where the robot was is not known, and each grid is dropped, named.
-    obstacles = np.zeros((6, 6), dtype=bool)
-    obstacles[0, 2] = True  # in view of the start cell (0, 0), 1 m ahead
-    world = GridWorld(ros, obstacles, start=(0, 0))
-    node = planner(ros, odom_timeout=odom_timeout, max_stamp_skew=5.0)  # active, not covering
-    assert run(ros, world, node, until=lambda: node.poses.newest is not None, limit=5.0)
-    world.publishing_odometry = world.publishing_grids = False
-    ros.spin_for(0.2)
-    node.run.map.clear(keep_obstacles=False)
+    world, node, stamp, grids = still_robot_with_a_grid_publisher(ros, odom_timeout)
     newest = node.poses.newest
-
-    def stamp(offset):
-        return (Time(nanoseconds=int(newest * 1e9)) + Duration(seconds=offset)).to_msg()
-    grids = world.node.create_publisher(OccupancyGrid, 'perception/occupancy_grid', 10)
     world.odom_publisher.publish(world.odometry(stamp(0.35)))
     assert ros.spin_until(lambda: node.poses.newest > newest, 2.0)
     for _ in range(2):  # seen twice: mark_after is 2
