@@ -159,7 +159,8 @@ def parse_arguments(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser.add_argument('--policies', default=','.join(CLASSICAL_POLICIES),
                         help='comma-separated policy names (default: every classical planner)')
     parser.add_argument('--maps', action='append', default=[],
-                        help='generated maps: thesis:COUNT:SEED[:SIZE], garden:COUNT:SEED[:SIZE]')
+                        help='generated maps, KIND:COUNT:SEED[:SIZE] with KIND thesis, garden, '
+                        'field, rooms or indoor; repeat the option for more than one family')
     parser.add_argument('--scenarios', type=Path, action='append', default=[],
                         help='YAML list of {map: map_server.yaml, start: [row, col], budget: B}')
     parser.add_argument('--cell-size', type=float, default=0.5,
