@@ -1,11 +1,12 @@
-"""The floor rule: a door or a cluttered floor hands a game to the floor player, a lawn never."""
+"""The floor rule: a door, clutter or a game that pays on old cells hands over; a lawn never."""
 
 import numpy as np
 import pytest
 
 from ccpp_planner.dqn.floor import (CLUTTER_CELLS, EARLY_CLUTTER_CELLS, EARLY_CLUTTER_SHARE,
-                                    floor_signs, looks_like_a_floor)
-from ccpp_planner.game.grid import FREE, OBSTACLE, UNKNOWN
+                                    floor_signs, game_pays, looks_like_a_floor, PAID_MOVES,
+                                    PAID_SHARE)
+from ccpp_planner.game.grid import FREE, OBSTACLE, UNKNOWN, VISITED
 from ccpp_planner.game.maps import parse_map_spec
 from ccpp_planner.policies.play import play_episode
 from ccpp_planner.policies.registry import make_policy
@@ -71,6 +72,45 @@ def test_early_in_a_game_a_small_known_area_at_least_half_beside_obstacles_is_a_
     assert doors == 0 and EARLY_CLUTTER_CELLS <= traversable < CLUTTER_CELLS
     assert (at_edge >= EARLY_CLUTTER_SHARE * traversable) == floor
     assert looks_like_a_floor(known) == floor
+
+
+@pytest.mark.parametrize('moves, without_new_cell, pays', [
+    (100, 19, False), (100, 20, True), (200, 20, True), (201, 20, False), (300, 30, True)])
+def test_a_game_pays_once_twenty_moves_and_a_tenth_of_them_found_no_new_cell(
+        moves, without_new_cell, pays):
+    assert (PAID_MOVES, PAID_SHARE) == (20, 0.1)
+    assert game_pays(moves, without_new_cell) == pays
+
+
+def test_the_set_hands_a_lawn_over_once_its_own_game_pays_on_old_cells():
+    policy = make_policy('dqn+safety')  # the shipped set; v3 plays a 32 x 32 area
+    known = lawn(32, 32)  # open: neither sign of the known map holds
+    known[0, 0] = VISITED
+    robot, budget = (0, 0), 400
+    policy.reset(known, robot, budget)
+    moves = 0
+
+    def move(new_cell: bool) -> None:
+        nonlocal moves
+        moves += 1
+        if new_cell:  # the cells of a sweep along the rows, one a move
+            known.flat[moves] = VISITED
+        policy.watch_for_floor(known, robot, budget - moves)
+
+    for _ in range(100):
+        move(new_cell=True)
+    for _ in range(PAID_MOVES - 1):
+        move(new_cell=False)
+    assert not looks_like_a_floor(known) and not policy.on_floor
+    move(new_cell=False)  # the twentieth move without a new cell, of 120
+    assert policy.on_floor and policy.playing_floor()
+    policy.reset(known, robot, budget - moves)  # a new game counts from its own start
+    assert not policy.on_floor
+    for _ in range(300):
+        move(new_cell=True)
+    for _ in range(PAID_MOVES):
+        move(new_cell=False)
+    assert not policy.on_floor  # 20 of the new game's 320 moves are under a tenth
 
 
 @pytest.mark.parametrize('spec, floors', [

@@ -3,8 +3,8 @@
 The ccpp set plays the v3 network on lawns, where it is the best planner here, and hands a game
 to its floor player (known-tour-ties in the shipped set, or the opt-in v4 network, the tour's
 move as a feature) once the robot has seen that it drives a building floor, where v3 needs
-7-12 % more moves than a tour of the known map (docs/benchmark.md, "The floor rule"). Two
-signs, either of which is enough:
+7-12 % more moves than a tour of the known map (docs/benchmark.md, "The floor rule"). Three
+signs, any of which is enough; the first two read the known map, the third the game's own play:
 
 * **a door**: a gap of one to three traversable cells in a straight, one-cell-thin wall, with at
   least two wall cells on each side. A cell of a thin wall is a known obstacle with known
@@ -14,6 +14,11 @@ signs, either of which is enough:
   `EARLY_CLUTTER_CELLS` of which at least `EARLY_CLUTTER_SHARE` do. The area's border does not
   count: it is where the user drew the area, not something the robot saw, and on small lawns it
   alone would make most cells edge cells.
+* **a game that pays**: at least `PAID_MOVES` of the moves made so far found no new cell (a
+  move onto a visited cell, or a bump), and they are at least `PAID_SHARE` of the moves. It is
+  what a floor costs v3, seen whatever the map looks like: on the real basement map the
+  clutter sign came after 125 to 640 moves on 7 of 20 starts, where v3 had been paying
+  for a while (docs/benchmark.md, "The revisit sign").
 
 The thresholds were chosen on the tuning seeds' known maps, sampled every 10 moves of the v3
 network's games (80 lawns: gardens 24, 32 and 64, fields 32 and 48; 45 floors: rooms 32 and 40,
@@ -28,6 +33,13 @@ sign"). It was chosen on the known map after every move of v3's games on 110 tun
 45 % or more of them beside an obstacle (40 % was met twice, 50 % at 50 cells never, 50 % at
 40 cells once), so 60 cells and 50 %, one step above the last clean share. It only matters below
 200 cells: above, the first clutter sign is the weaker one.
+
+The revisit sign came last (2026-12-25), its thresholds chosen on the tuning lawns alone: v3's
+moves on 90 lawns of seeds 21 to 23 (gardens 24, 32 and 64, fields 32 and 48), the known map
+every 5 moves. 20 moves and a tenth is the smallest count at that share that no tuning lawn
+met at any time (15 was met once); 90 lawns of seeds 24 and 25 and the 350 held-out lawns of
+seeds 11 and 12 never met it either, nor did nav2's depot map, where v3 alone (1.0409 moves
+per cell on 20 starts) needs fewer moves than the set with its floor player (1.0498).
 
 Hand-written with numba, not scipy's morphology: it runs at every decision until it holds, and
 one pass over a 64 x 64 map takes about 25 microseconds.
@@ -52,6 +64,10 @@ EARLY_CLUTTER_CELLS = 60
 'Known traversable cells before the early clutter sign counts.'
 EARLY_CLUTTER_SHARE = 0.5
 'Share of them beside a known obstacle that makes a floor early in a game.'
+PAID_MOVES = 20
+'Moves without a new cell before the revisit sign counts.'
+PAID_SHARE = 0.1
+"Share of a game's moves without a new cell that makes a floor."
 
 
 @numba.njit(cache=True)
@@ -118,11 +134,21 @@ def floor_signs(known: np.ndarray) -> Tuple[int, int, int]:
 
 
 def looks_like_a_floor(known: np.ndarray) -> bool:
-    """Return whether the known map shows a door or a cluttered floor (the module's rule)."""
+    """Return whether the known map shows a door or a cluttered floor (the first two signs)."""
     doors, traversable, at_edge = floor_signs(known)
     return doors > 0 or any(traversable >= cells and at_edge >= share * traversable
                             for cells, share in ((CLUTTER_CELLS, CLUTTER_SHARE),
                                                  (EARLY_CLUTTER_CELLS, EARLY_CLUTTER_SHARE)))
+
+
+def game_pays(moves: int, moves_without_new_cell: int) -> bool:
+    """Return whether a game's own play shows a floor: the module's third sign.
+
+    `moves` are the moves made since the game began, `moves_without_new_cell` those of them that
+    found no new cell (onto a visited cell, or a bump).
+    """
+    return (moves_without_new_cell >= PAID_MOVES
+            and moves_without_new_cell >= PAID_SHARE * moves)
 
 
 def warm_up() -> None:

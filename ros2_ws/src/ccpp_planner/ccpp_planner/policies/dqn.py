@@ -20,7 +20,8 @@ cell, v2 against the shipped v3: at 16 cells (seed 21) 1.0548 / 1.0566, at 17 ce
 1.0359 and 1.0443 / 1.0397, at 19 cells (seeds 22, 23) 1.0419 / 1.0371 and 1.0398 / 1.0336
 (docs/benchmark.md section 1b). Above 17 cells, the classical planner `known-tour-ties` (a tour
 of the known map, its ties settled by Warnsdorff's rule) takes a game over once the known map
-looks like a building floor (`ccpp_planner.dqn.floor`) and plays it to the end: on the floors
+looks like a building floor, or the game pays like one on cells already visited
+(`ccpp_planner.dqn.floor`), and plays it to the end: on the floors
 v3 needs 7-12 % more moves than such a tour and no network trained here beat it there, on the
 lawns v3 is the best planner here (docs/benchmark.md, "The floor rule", "Building floors
 handed to known-tour" and "known-tour-ties"; known-tour played the floors until 2026-12-24).
@@ -150,6 +151,8 @@ class DqnPolicy(Policy):
             {id(self.floor[1])} if self.floor and self.floor[0] in marked else set())
         "The networks (by id) that choose among the moves of Warnsdorff's rule (+warnsdorff)."
         self.on_floor = False
+        self._game_began = (0, 0)
+        'The budget left and the visited cells when the game began (reset; the revisit sign).'
         # What each network decides with: numpy for the ccpp perceptrons (decision_forward).
         self.forwards = {id(network): decision_forward(path)
                          for path, network in [m[1:3] for m in self.models] + (
@@ -186,14 +189,20 @@ class DqnPolicy(Policy):
             self.observation = make_observation(spec)
 
     def watch_for_floor(self, known: np.ndarray, robot: Cell, budget_left: int) -> None:
-        """Hand the game to the floor network once `known` looks like a building floor.
+        """Hand the game to the floor player once `known` looks like a building floor.
 
-        Only where the set's last network plays (above its largest @SIDE); once handed over,
-        the floor network plays to the end of the game.
+        Or once the game pays like one: `floor_rule.game_pays` on the moves since `reset` and
+        those that found no new cell. Only where the set's last network plays (above its
+        largest @SIDE); once handed over, the floor player plays to the end of the game.
         """
         if ((self.floor is None and self.floor_planner is None) or self.on_floor
-                or self.network is not self.models[-1][2]
-                or not floor_rule.looks_like_a_floor(known)):
+                or self.network is not self.models[-1][2]):
+            return
+        budget_then, visited_then = self._game_began
+        moves = budget_then - budget_left
+        new_cells = int((known == VISITED).sum()) - visited_then
+        if not (floor_rule.looks_like_a_floor(known)
+                or floor_rule.game_pays(moves, moves - new_cells)):
             return
         self.on_floor = True
         if self.floor_planner is not None:  # it plans from here; the network stays loaded
@@ -207,6 +216,7 @@ class DqnPolicy(Policy):
 
     def reset(self, known, robot, budget_left):
         self.on_floor = False
+        self._game_began = (int(budget_left), int((known == VISITED).sum()))
         if self.floor_planner is not None:
             self.floor_planner.reset(known, robot, budget_left)
         self.choose(known.shape)
