@@ -86,7 +86,7 @@ def test_the_set_hands_a_lawn_over_once_its_own_game_pays_on_old_cells():
     policy = make_policy('dqn+safety')  # the shipped set; v3 plays a 32 x 32 area
     known = lawn(32, 32)  # open: neither sign of the known map holds
     known[0, 0] = VISITED
-    robot, budget = (0, 0), 400
+    robot, budget = (0, 0), 1000  # more than the 440 moves below: budget_left stays positive
     policy.reset(known, robot, budget)
     moves = 0
 
