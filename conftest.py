@@ -109,3 +109,19 @@ def processes() -> Iterator[List[subprocess.Popen]]:
         except subprocess.TimeoutExpired:
             process.kill()
             process.wait()
+
+
+@pytest.fixture
+def study_script() -> Callable[[str], object]:
+    """Return a loader of a study script of `scripts/` by name, as a module (not a package)."""
+    import importlib.util
+    from pathlib import Path
+
+    def load(name: str) -> object:
+        path = Path(__file__).resolve().parent / 'scripts' / f'{name}.py'
+        spec = importlib.util.spec_from_file_location(name, path)
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+    return load

@@ -5,33 +5,21 @@ performance difference lemma, the regrets of the student's departures from its t
 its moves less the teacher's own, game by game. A measurement that broke this would be wrong.
 """
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 
 from ccpp_planner.game.maps import parse_map_spec
 
-ROOT = Path(__file__).resolve().parents[1]
 
-
-def tie_study():
-    spec = importlib.util.spec_from_file_location('tie_study', ROOT / 'scripts' / 'tie_study.py')
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_regrets_of_the_departures_add_up_to_the_students_extra_moves():
-    study = tie_study()
+def test_regrets_of_the_departures_add_up_to_the_students_extra_moves(study_script):
+    study = study_script('tie_study')
     episode = next(iter(parse_map_spec('garden:1:3:24')))
     game = study.departures_game(('', 'warnsdorff-learned', episode))
     assert game['regrets'], 'the student never departed: the check would hold trivially'
     assert sum(game['regrets']) == game['moves'] - game['teacher_moves']
 
 
-def test_regret_labels_make_the_better_of_the_two_moves_best():
-    study = tie_study()
+def test_regret_labels_make_the_better_of_the_two_moves_best(study_script):
+    study = study_script('tie_study')
     episode = next(iter(parse_map_spec('garden:1:3:24')))
     planes, features, regret, imitate, regrets = study.regret_share(
         ('', 'warnsdorff-learned', [episode]))
