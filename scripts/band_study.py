@@ -24,9 +24,10 @@ game by game against known-tour-ties itself:
     python scripts/band_study.py compare base.json guess.json
 
 `play --mode plan` is known-tour-ties itself. `snapshots` plays warnsdorff-bt (fast, and its
-known maps look like any planner's: a band of the 5 x 5 view around the path) on one game of
-each of rooms 32/40/48 and indoor 40/48 floors per seed from `--seed` on (training seeds,
-never a benchmark seed) and keeps every 17th decision's known map with the true map.
+known maps look like any planner's: a band of the 5 x 5 view around the path) on one rooms
+floor and one indoor floor per seed from `--seed` on (training seeds, never a benchmark seed;
+the rooms' side cycles through 32, 40 and 48, the indoor floors' through 40 and 48) and keeps
+every 17th decision's known map with the true map.
 A study script, not a command of the suite (docs/benchmark.md, "Tried: what the unseen cells
 beside the known map are worth").
 """
